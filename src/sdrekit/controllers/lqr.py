@@ -1,0 +1,60 @@
+"""Linear quadratic regulator about an operating point."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import as_matrix, as_vector
+from ..model.discretize import discretize
+from ..riccati import dlqr, lqr
+from .base import Controller, StepInfo
+
+__all__ = ["LQR"]
+
+
+class LQR(Controller):
+    """``u = u_eq - K (x - x_eq)`` with ``K`` from the CARE (or the DARE when ``discrete``).
+
+    Parameters
+    ----------
+    A, B : arrays
+        The linear model; discrete-time matrices when ``discrete=True``.
+    Q, R : arrays
+    x_eq, u_eq : arrays, optional
+        Operating point (default: the origin).
+    discrete : bool
+        Design with :func:`~sdrekit.riccati.dlqr`.
+    saturation : float or (low, high), optional
+
+    Attributes
+    ----------
+    K, S, E : the design (gain, Riccati solution, closed-loop eigenvalues).
+    """
+
+    def __init__(self, A, B, Q, R, *, x_eq=None, u_eq=None, discrete: bool = False,
+                 saturation=None):
+        A = as_matrix("A", A)
+        B = as_matrix("B", B, (A.shape[0], None))
+        super().__init__(A.shape[0], B.shape[1], saturation=saturation)
+        self.A, self.B, self.discrete = A, B, discrete
+        self.K, self.S, self.E = (dlqr if discrete else lqr)(A, B, Q, R)
+        self.x_eq = np.zeros(self.n) if x_eq is None else as_vector("x_eq", x_eq, self.n)
+        self.u_eq = np.zeros(self.m) if u_eq is None else as_vector("u_eq", u_eq, self.m)
+
+    @classmethod
+    def from_system(cls, system, Q, R, *, x_eq=None, u_eq=None, dt: float | None = None,
+                    discretization: str = "zoh", params=None, saturation=None) -> LQR:
+        """Design on the linearization of a :class:`System` at an equilibrium; with ``dt`` on its
+        discretization (``"zoh"`` or the thesis's ``"euler"``)."""
+        A, B = system.linearize(x_eq, u_eq, params=params)
+        if dt is not None:
+            A, B = discretize(A, B, dt, discretization)
+        return cls(A, B, Q, R, x_eq=x_eq, u_eq=u_eq, discrete=dt is not None,
+                   saturation=saturation)
+
+    def gain(self, x):
+        """The constant design ``(K, S, E)``."""
+        return self.K, self.S, self.E
+
+    def _control(self, x):
+        return self.u_eq - self.K @ (x - self.x_eq), StepInfo("ok", self.K, "lqr")

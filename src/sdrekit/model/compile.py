@@ -1,0 +1,88 @@
+"""Compile SymPy matrices of the states into fast NumPy callables (single state and batches)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import sympy as sp
+
+from .._validation import check_finite
+from ..exceptions import ModelError
+from .singular import NUMPY_FUNCTIONS, desingularize
+
+__all__ = ["CompiledMatrix"]
+
+
+class CompiledMatrix:
+    """A matrix of expressions in the states, evaluated as float64 arrays.
+
+    Removable singularities are rewritten by :func:`~sdrekit.model.singular.desingularize`
+    before compilation, so ``sin(q)/q`` evaluates to 1 at ``q = 0``.
+
+    Parameters
+    ----------
+    matrix : sympy matrix
+    variables : sequence of sympy.Symbol
+        The ordered arguments (states, or states then inputs).
+    parameters : mapping of symbol to default value or None
+        Parameters passed after the variables; ``None`` must be given at each call.
+    """
+
+    def __init__(self, matrix, variables, parameters: Mapping | None = None, *, name: str = ""):
+        self.expr = sp.ImmutableMatrix(matrix)
+        self.shape = self.expr.shape
+        self.variables = tuple(variables)
+        self.parameters = dict(parameters or {})
+        self.name = name
+        self.safe_expr = self.expr.applyfunc(lambda e: desingularize(e, self.variables))
+        args = list(self.variables) + list(self.parameters)
+        self._fn = sp.lambdify(args, list(self.safe_expr), modules=[NUMPY_FUNCTIONS, "numpy"],
+                               cse=True)
+        self._default = [self.parameters[p] for p in self.parameters]
+        self._by_name = {str(p): i for i, p in enumerate(self.parameters)}
+
+    def _param_values(self, params) -> list:
+        values = list(self._default)
+        if params:
+            for key, val in params.items():
+                idx = self._by_name.get(str(key))
+                if idx is None:
+                    raise ModelError(f"{self.name}: unknown parameter {key!r}; "
+                                     f"known: {list(self._by_name)}")
+                values[idx] = float(val)
+        missing = [str(p) for p, v in zip(self.parameters, values) if v is None]
+        if missing:
+            raise ModelError(f"{self.name}: parameters {missing} have no value; pass "
+                             "params={...} or give them values in the System")
+        return values
+
+    def __call__(self, x, params=None) -> np.ndarray:
+        """Evaluate at one point ``x`` of shape (len(variables),)."""
+        x = np.asarray(x, dtype=float)
+        if x.shape != (len(self.variables),):
+            raise ValueError(f"x must have shape ({len(self.variables)},), got {x.shape}")
+        values = self._fn(*x, *self._param_values(params))
+        return np.array(values, dtype=float).reshape(self.shape)
+
+    def batch(self, X, params=None) -> np.ndarray:
+        """Evaluate at each row of ``X`` (N, len(variables)); returns (N, rows, cols)."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != len(self.variables):
+            raise ValueError(f"X must have shape (N, {len(self.variables)}), got {X.shape}")
+        values = self._fn(*X.T, *self._param_values(params))
+        out = np.empty((X.shape[0], len(values)))
+        for k, v in enumerate(values):
+            out[:, k] = v
+        return out.reshape((X.shape[0],) + self.shape)
+
+    def check_finite_at(self, x, params=None) -> np.ndarray:
+        """Evaluate and raise ``ModelError`` naming the entry when a value is not finite."""
+        val = self(x, params)
+        try:
+            check_finite(self.name, val)
+        except ValueError:
+            i, j = np.argwhere(~np.isfinite(val))[0]
+            raise ModelError(f"{self.name}[{i}, {j}] = {self.expr[i, j]} is not finite at "
+                             f"x = {np.asarray(x).tolist()} (a non-removable singularity)") from None
+        return val

@@ -1,0 +1,6 @@
+"""Closed-loop simulation and trajectories."""
+
+from .simulate import simulate
+from .trajectory import Trajectory
+
+__all__ = ["simulate", "Trajectory"]
