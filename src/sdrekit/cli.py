@@ -1,0 +1,53 @@
+"""The ``sdrekit`` command line."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="sdrekit: SDC models, SDRE control, thesis reproductions.")
+console = Console()
+
+
+@app.command("list")
+def list_studies() -> None:
+    """List the studies that `sdrekit reproduce` can run."""
+    from .studies import studies
+
+    for name, study in sorted(studies().items()):
+        console.print(f"[bold]{name}[/bold]  {study.title}")
+
+
+@app.command()
+def reproduce(
+    name: str = typer.Argument(..., help="A study name (see `sdrekit list`) or 'all'."),
+    out: Path = typer.Option(Path("report"), "--out", "-o", help="Output directory."),
+    fast: bool = typer.Option(False, "--fast", help="Shorter runs (for smoke tests)."),
+) -> None:
+    """Reproduce a thesis study: writes OUT/NAME/report.md and its PNG figures."""
+    from .studies import run_study, studies
+
+    available = studies()
+    names = sorted(available) if name == "all" else [name]
+    unknown = [n for n in names if n not in available]
+    if unknown:
+        console.print(f"[red]unknown study {unknown[0]!r}[/red]; available: "
+                      f"{', '.join(sorted(available))} or 'all'")
+        raise typer.Exit(2)
+    failed = 0
+    for study in names:
+        start = time.perf_counter()
+        with console.status(f"running {study} ..."):
+            report = run_study(study, out, fast=fast)
+        ok, total = report.passed
+        failed += total - ok
+        colour = "green" if ok == total else "yellow"
+        console.print(f"[{colour}]{study}[/{colour}]: {ok}/{total} thesis values reproduced, "
+                      f"{len(report.figures)} figures, {time.perf_counter() - start:.1f} s -> "
+                      f"{report.out_dir / 'report.md'}")
+    if failed:
+        console.print(f"[yellow]{failed} thesis values differ beyond tolerance (see the reports)")

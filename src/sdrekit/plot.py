@@ -1,0 +1,45 @@
+"""Matplotlib figures (imported lazily: ``import sdrekit`` does not load matplotlib)."""
+
+from __future__ import annotations
+
+__all__ = ["trajectory_figure"]
+
+
+def _pyplot():
+    import matplotlib
+
+    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def trajectory_figure(trajectories, state: int | str, *, title: str = "", reference=None):
+    """One state of several trajectories against time, labelled by ``Trajectory.label``.
+
+    Parameters
+    ----------
+    trajectories : sequence of Trajectory
+    state : int or str
+        Index or name of the state to plot.
+    reference : float, optional
+        A horizontal reference line.
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    for traj in trajectories:
+        idx = traj.state_names.index(state) if isinstance(state, str) else state
+        ax.plot(traj.t, traj.x[:, idx], label=traj.label or None)
+    name = state if isinstance(state, str) else (
+        trajectories[0].state_names[state] if trajectories[0].state_names else f"x{state + 1}")
+    if reference is not None:
+        ax.axhline(reference, color="0.6", lw=0.8, ls="--")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(name)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    if any(t.label for t in trajectories):
+        ax.legend()
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,6 @@
+"""The thesis's case studies, each a :class:`CaseStudy` with ``.system`` and ``.sdc``."""
+
+from ._case import CaseStudy
+from .erdem import ErdemCase, erdem
+
+__all__ = ["CaseStudy", "ErdemCase", "erdem"]
