@@ -22,7 +22,8 @@ def _names(model):
 def simulate(model, controller, x0, t_final: float, *, dt: float | None = None,
              n_points: int = 501, rtol: float = 1e-8, atol: float = 1e-10,
              method: str = "RK45", divergence_bound: float = 1e6, params=None,
-             progress: bool = False, label: str = "") -> Trajectory:
+             sensor=None, observer=None, actuator=None, progress: bool = False,
+             label: str = "") -> Trajectory:
     """Simulate ``xdot = f(x) + g(x) u`` under ``u = controller(x)``.
 
     Parameters
@@ -42,6 +43,14 @@ def simulate(model, controller, x0, t_final: float, *, dt: float | None = None,
     divergence_bound : float
         Stop, with ``status="diverged"``, when ``max |x|`` exceeds this bound times
         ``max(1, max |x0|)``.
+    sensor : callable ``(t, x) -> y``, optional (sampled-data only)
+        The measurement at each sample, noise included; recorded in ``extras["measurements"]``.
+    observer : object with ``step(y, u_prev) -> x_hat`` and ``reset()``, optional
+        The controller then acts on ``x_hat`` (e.g. a :class:`~sdrekit.estimation.KalmanFilter`);
+        ``u_prev`` is the input applied over the previous sample (zero at the first one).
+        Estimates are recorded in ``extras["estimates"]``.
+    actuator : callable ``u -> u_applied``, optional (sampled-data only)
+        E.g. a dead zone; the applied input is what ``u`` records and what the cost uses.
     progress : bool
         Show a progress bar for sampled-data runs.
 
@@ -58,10 +67,12 @@ def simulate(model, controller, x0, t_final: float, *, dt: float | None = None,
     states, inputs = _names(model)
     controller.reset()
     if dt is None:
+        if sensor is not None or observer is not None or actuator is not None:
+            raise ValueError("sensor, observer and actuator need a sampled-data loop: pass dt")
         return _continuous(model, controller, x0, t_final, n_points, rtol, atol, method, limit,
                            params, states, inputs, label)
     return _sampled(model, controller, x0, t_final, dt, rtol, atol, method, limit, params,
-                    states, inputs, progress, label)
+                    states, inputs, progress, label, sensor, observer, actuator)
 
 
 def _control_at(controller, x, t):
@@ -117,45 +128,63 @@ def _continuous(model, controller, x0, t_final, n_points, rtol, atol, method, li
 
 
 def _sampled(model, controller, x0, t_final, dt, rtol, atol, method, limit, params, states,
-             inputs, progress, label):
+             inputs, progress, label, sensor, observer, actuator):
     if not dt > 0:
         raise ValueError(f"dt must be positive, got {dt}")
     steps = int(round(t_final / dt))
     if steps < 1:
         raise ValueError(f"t_final {t_final} is shorter than one sample dt = {dt}")
-    ts, xs, us, infos = [0.0], [x0], [], []
+    if observer is not None and sensor is None:
+        raise ValueError("an observer needs a sensor: pass sensor=lambda t, x: y")
+    n, m = x0.size, controller.m
+    ts, xs, us, infos, ys, estimates = [], [], [], [], [], []
     status, message = "ok", ""
     bar = _progress(steps, progress, label or "simulating")
-    n, m = x0.size, controller.m
-    x = x0
+    x, u = x0, np.zeros(m)
     Mx, Mu = np.zeros((n, n)), np.zeros((m, m))
-    for k in range(steps):
-        u = _control_at(controller, x, k * dt)
+    if observer is not None:
+        observer.reset()
+    for k in range(steps + 1):
+        t = k * dt
+        ts.append(t)
+        xs.append(x)
+        y = None if sensor is None else np.atleast_1d(np.asarray(sensor(t, x), dtype=float))
+        x_ctrl = x if observer is None else observer.step(y, u)
+        u = _control_at(controller, x_ctrl, t)
+        if actuator is not None:
+            u = np.atleast_1d(np.asarray(actuator(u), dtype=float))
         us.append(u)
         infos.append(_info_or_default(controller))
+        if y is not None:
+            ys.append(y)
+        if observer is not None:
+            estimates.append(np.array(x_ctrl, dtype=float))
+        if k == steps:
+            break
         rhs = _augmented(model, n, params, lambda t, z, u=u: u)
-        sol = solve_ivp(rhs, (k * dt, (k + 1) * dt), np.concatenate([x, np.zeros(n * n + m * m)]),
+        sol = solve_ivp(rhs, (t, t + dt), np.concatenate([x, np.zeros(n * n + m * m)]),
                         method=method, rtol=rtol, atol=atol)
         x, (dMx, dMu) = _split(sol.y[:, -1], n, m)
         Mx, Mu = Mx + dMx, Mu + dMu
-        ts.append((k + 1) * dt)
-        xs.append(x)
         if bar is not None:
             bar.update(1)
         if not np.all(np.isfinite(x)) or np.max(np.abs(x)) > limit:
-            status, message = "diverged", f"|x| exceeded {limit:.3g} at t = {(k + 1) * dt:.4g} s"
+            status, message = "diverged", f"|x| exceeded {limit:.3g} at t = {t + dt:.4g} s"
+            ts.append(t + dt)
+            xs.append(x)
+            us.append(u)  # no control is computed at a diverged state: the last input is held
+            infos.append(infos[-1])
             break
     if bar is not None:
         bar.close()
-    if status == "ok":
-        us.append(_control_at(controller, x, steps * dt))
-        infos.append(_info_or_default(controller))
-    else:  # no control is computed at a diverged state: the last input is shown held
-        us.append(us[-1])
-        infos.append(infos[-1])
+    extras = {}
+    if ys:
+        extras["measurements"] = np.array(ys)
+    if estimates:
+        extras["estimates"] = np.array(estimates)
     return Trajectory(np.array(ts), np.array(xs), np.array(us).reshape(len(us), -1),
                       tuple(infos), True, status, message, states, inputs, label,
-                      (0.5 * (Mx + Mx.T), 0.5 * (Mu + Mu.T)))
+                      (0.5 * (Mx + Mx.T), 0.5 * (Mu + Mu.T)), extras)
 
 
 class _Bar:

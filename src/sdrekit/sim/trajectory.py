@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +29,8 @@ class Trajectory:
     moments : (int x x' dt, int u u' dt), optional
         Integrated along with the state by :func:`simulate`, so that :meth:`cost` is exact to
         the integrator's tolerance for any Q and R.
+    extras : dict
+        Loop signals such as ``"measurements"`` and ``"estimates"`` (one row per sample).
     """
 
     t: np.ndarray
@@ -42,6 +44,7 @@ class Trajectory:
     input_names: tuple = ()
     label: str = ""
     moments: tuple | None = None
+    extras: dict = field(default_factory=dict)
 
     @property
     def n(self) -> int:

@@ -1,0 +1,158 @@
+"""Discrete Kalman filters: pure ``predict`` / ``update`` step functions, a thin stateful class,
+and the SDC Kalman filter whose matrices are evaluated at the current estimate (thesis ch. 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import as_matrix, as_symmetric, as_vector
+from ..controllers.weights import Weight
+from ..model.discretize import discretize
+from ..riccati import dare
+
+__all__ = ["predict", "update", "KalmanFilter", "SDCKalmanFilter", "dlqe"]
+
+
+def predict(x, P, F, Qd, Bu=None) -> tuple[np.ndarray, np.ndarray]:
+    """Time update: ``x <- F x + Bu``, ``P <- F P F' + Qd``.
+
+    Parameters
+    ----------
+    x : (n,) estimate; P : (n, n) covariance; F : (n, n) transition; Qd : (n, n) process noise.
+    Bu : (n,), optional
+        The input's contribution ``B u`` over the step.
+    """
+    x = F @ x if Bu is None else F @ x + Bu
+    P = F @ P @ F.T + Qd
+    return x, 0.5 * (P + P.T)
+
+
+def update(x, P, y, H, Rv) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Measurement update in Joseph form, ``P <- (I - L H) P (I - L H)' + L Rv L'``.
+
+    ``Rv = 0`` is allowed while the innovation covariance ``H P H' + Rv`` is positive definite.
+
+    Returns
+    -------
+    x, P, L : updated estimate, covariance and the Kalman gain (n, p).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        When ``H P H' + Rv`` is singular (no information to weigh the measurement).
+    """
+    Sinn = H @ P @ H.T + Rv
+    try:
+        c = np.linalg.cholesky(0.5 * (Sinn + Sinn.T))
+    except np.linalg.LinAlgError:
+        raise np.linalg.LinAlgError("innovation covariance H P H' + Rv is not positive definite "
+                                    f"(eigenvalues {np.linalg.eigvalsh(Sinn)})") from None
+    PHt = P @ H.T
+    L = np.linalg.solve(c.T, np.linalg.solve(c, PHt.T)).T
+    x = x + L @ (y - H @ x)
+    IKH = np.eye(P.shape[0]) - L @ H
+    P = IKH @ P @ IKH.T + L @ Rv @ L.T
+    return x, 0.5 * (P + P.T), L
+
+
+def dlqe(A, G, C, QN, RN) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Steady-state discrete Kalman gain, as ``control.dlqe``: ``L, P, E``.
+
+    ``P`` solves the filter DARE of ``(A', C')`` with process noise ``G QN G'``;
+    ``L = P C' (C P C' + RN)^-1`` and ``E`` are the eigenvalues of ``A - A L C``.
+    """
+    A = as_matrix("A", A)
+    C = as_matrix("C", C, (None, A.shape[0]))
+    G = as_matrix("G", G, (A.shape[0], None))
+    P, _ = dare(A.T, C.T, G @ np.atleast_2d(QN) @ G.T, RN)
+    L = P @ C.T @ np.linalg.inv(C @ P @ C.T + np.atleast_2d(RN))
+    return L, P, np.linalg.eigvals(A - A @ L @ C)
+
+
+class KalmanFilter:
+    """A linear discrete Kalman filter holding its estimate; ``step(y, u)`` = predict + update.
+
+    Parameters
+    ----------
+    F, H : (n, n), (p, n) transition and measurement matrices
+    Qd, Rv : process and measurement noise covariances (``Rv`` may be 0)
+    x0, P0 : initial estimate and covariance
+    G : (n, m), optional
+        Input matrix of the discrete model (``x <- F x + G u``).
+    """
+
+    def __init__(self, F, H, Qd, Rv, x0, P0, *, G=None):
+        self.F = as_matrix("F", F)
+        n = self.F.shape[0]
+        self.F = as_matrix("F", F, (n, n))
+        self.H = as_matrix("H", H, (None, n))
+        p = self.H.shape[0]
+        self.Qd = as_symmetric("Qd", Qd, n, definite="semi")
+        self.Rv = as_symmetric("Rv", Rv, p, definite="semi")
+        self.G = None if G is None else as_matrix("G", G, (n, None))
+        self._x0 = as_vector("x0", x0, n)
+        self._P0 = as_symmetric("P0", P0, n, definite="semi")
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to ``x0``, ``P0``."""
+        self.x, self.P = self._x0.copy(), self._P0.copy()
+
+    def predict(self, u=None) -> np.ndarray:
+        Bu = None if u is None or self.G is None else self.G @ np.atleast_1d(u)
+        self.x, self.P = predict(self.x, self.P, self.F, self.Qd, Bu)
+        return self.x
+
+    def update(self, y) -> np.ndarray:
+        self.x, self.P, self.L = update(self.x, self.P, np.atleast_1d(y), self.H, self.Rv)
+        return self.x
+
+    def step(self, y, u=None) -> np.ndarray:
+        """Predict with ``u`` then update with ``y``; returns the new estimate."""
+        self.predict(u)
+        return self.update(y)
+
+
+class SDCKalmanFilter:
+    """The SDC Kalman filter: ``A(x)``, ``B(x)``, ``C(x)`` evaluated at the current estimate and
+    discretized with ``dt`` at every step (thesis ch. 5; ``"euler"``: ``Ad = I + dt A``).
+
+    Parameters
+    ----------
+    sdc : SDC with ``C``
+    dt : float
+        Sample time.
+    Qd : array, callable ``x -> array`` or :class:`~sdrekit.InverseGramian`
+        Process noise (``InverseGramian`` gives the thesis's ``Qa`` (5.12) for a zero-row A).
+    Rv : array
+        Measurement noise (0 allowed, see :func:`update`).
+    x0, P0 : initial estimate and covariance.
+    discretization : {"euler", "zoh"}
+    """
+
+    def __init__(self, sdc, dt: float, Qd, Rv, x0, P0, *, discretization: str = "euler",
+                 params=None):
+        if not dt > 0:
+            raise ValueError(f"dt must be positive, got {dt}")
+        self.sdc, self.dt, self.discretization, self.params = sdc, dt, discretization, params
+        n = sdc.n
+        self.Qd = Weight("Qd", Qd, n, definite="semi")
+        self.Rv = as_symmetric("Rv", Rv, sdc.p, definite="semi")
+        self._x0 = as_vector("x0", x0, n)
+        self._P0 = as_symmetric("P0", P0, n, definite="semi")
+        self.reset()
+
+    def reset(self) -> None:
+        self.x, self.P = self._x0.copy(), self._P0.copy()
+
+    def step(self, y, u=None) -> np.ndarray:
+        """One predict + update at the current estimate; returns the new estimate."""
+        x = self.x
+        A = self.sdc.A(x, self.params)
+        B = self.sdc.B(x, self.params)
+        F, G = discretize(A, B, self.dt, self.discretization)
+        Bu = None if u is None else G @ np.atleast_1d(u)
+        x, P = predict(x, self.P, F, self.Qd(x, A), Bu)
+        H = self.sdc.C(x, self.params)
+        self.x, self.P, self.L = update(x, P, np.atleast_1d(y), H, self.Rv)
+        return self.x
