@@ -18,7 +18,8 @@ def check_finite(name: str, value: np.ndarray) -> np.ndarray:
     """Raise ``ValueError`` naming ``name`` when ``value`` holds NaN or inf."""
     if not np.all(np.isfinite(value)):
         bad = np.argwhere(~np.isfinite(np.atleast_1d(value)))[0]
-        raise ValueError(f"{name} must be finite, found {np.atleast_1d(value)[tuple(bad)]} at index {tuple(bad)}")
+        found = np.atleast_1d(value)[tuple(bad)]
+        raise ValueError(f"{name} must be finite, found {found} at index {tuple(bad)}")
     return value
 
 
@@ -80,5 +81,6 @@ def as_symmetric(
     if definite == "positive" and eig_min <= tol:
         raise ValueError(f"{name} must be positive definite, smallest eigenvalue is {eig_min:.3g}")
     if definite == "semi" and eig_min < -tol:
-        raise ValueError(f"{name} must be positive semidefinite, smallest eigenvalue is {eig_min:.3g}")
+        raise ValueError(f"{name} must be positive semidefinite, smallest eigenvalue is "
+                         f"{eig_min:.3g}")
     return arr

@@ -29,7 +29,7 @@ def reproduce(
     fast: bool = typer.Option(False, "--fast", help="Shorter runs (for smoke tests)."),
 ) -> None:
     """Reproduce a thesis study: writes OUT/NAME/report.md and its PNG figures."""
-    from .studies import run_study, studies
+    from .studies import studies
 
     available = studies()
     names = sorted(available) if name == "all" else [name]
@@ -38,6 +38,16 @@ def reproduce(
         console.print(f"[red]unknown study {unknown[0]!r}[/red]; available: "
                       f"{', '.join(sorted(available))} or 'all'")
         raise typer.Exit(2)
+    from threadpoolctl import threadpool_limits
+
+    # SDRE work is many small matrices: threaded BLAS only adds contention there
+    with threadpool_limits(limits=1):
+        _run_all(names, out, fast)
+
+
+def _run_all(names, out, fast) -> None:
+    from .studies import run_study
+
     failed = 0
     for study in names:
         start = time.perf_counter()

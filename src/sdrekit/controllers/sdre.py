@@ -103,9 +103,11 @@ class SDRE(Controller):
     def _apply_policy(self, x, exc: Exception):
         self.failures += 1
         where = f"SDRE at x = {np.array2string(x, precision=6)}: {exc}"
-        if self.on_failure == "hold" and self._good is not None:
-            K, S, E = self._good
-            return K, S, E, "held", where
+        if self.on_failure == "hold":
+            if self._good is not None:
+                K, S, E = self._good
+                return K, S, E, "held", where
+            where += " (on_failure='hold' but there is no good gain to hold yet)"
         if self.on_failure == "zero":
             return np.zeros((self.m, self.n)), None, None, "zero", where
         raise RiccatiError(where) from exc

@@ -33,8 +33,9 @@ class InverseGramian:
         gram = As.T @ As
         s = np.linalg.svd(As, compute_uv=False)
         if s[-1] <= self.rcond * max(s[0], 1e-300):
-            raise np.linalg.LinAlgError(f"InverseGramian: A(x) restricted to its nonzero rows is singular "
-                             f"(smallest singular value {s[-1]:.3g}); (A'A)^-1 does not exist")
+            raise np.linalg.LinAlgError(
+                "InverseGramian: A(x) restricted to its nonzero rows is singular (smallest "
+                f"singular value {s[-1]:.3g}); (A'A)^-1 does not exist")
         Q = np.zeros((n, n))
         Q[np.ix_(keep, keep)] = np.linalg.inv(gram)
         Q[zero_rows, zero_rows] = self.fill

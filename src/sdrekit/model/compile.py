@@ -51,7 +51,7 @@ class CompiledMatrix:
                     raise ModelError(f"{self.name}: unknown parameter {key!r}; "
                                      f"known: {list(self._by_name)}")
                 values[idx] = float(val)
-        missing = [str(p) for p, v in zip(self.parameters, values) if v is None]
+        missing = [str(p) for p, v in zip(self.parameters, values, strict=False) if v is None]
         if missing:
             raise ModelError(f"{self.name}: parameters {missing} have no value; pass "
                              "params={...} or give them values in the System")
@@ -74,15 +74,17 @@ class CompiledMatrix:
         out = np.empty((X.shape[0], len(values)))
         for k, v in enumerate(values):
             out[:, k] = v
-        return out.reshape((X.shape[0],) + self.shape)
+        return out.reshape((X.shape[0], *self.shape))
 
     def check_finite_at(self, x, params=None) -> np.ndarray:
         """Evaluate and raise ``ModelError`` naming the entry when a value is not finite."""
-        val = self(x, params)
+        with np.errstate(all="ignore"):
+            val = self(x, params)
         try:
             check_finite(self.name, val)
         except ValueError:
             i, j = np.argwhere(~np.isfinite(val))[0]
-            raise ModelError(f"{self.name}[{i}, {j}] = {self.expr[i, j]} is not finite at "
-                             f"x = {np.asarray(x).tolist()} (a non-removable singularity)") from None
+            raise ModelError(
+                f"{self.name}[{i}, {j}] = {self.expr[i, j]} is not finite at "
+                f"x = {np.asarray(x).tolist()} (a non-removable singularity)") from None
         return val

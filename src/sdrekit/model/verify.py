@@ -83,9 +83,10 @@ def verify_identity(
     if bad:
         lines = []
         for i, (x, l_val, r_val) in sorted(bad.items()):
-            at = ", ".join(f"{s}={v:.4g}" for s, v in zip(states, x))
+            at = ", ".join(f"{s}={v:.4g}" for s, v in zip(states, x, strict=False))
+            shown = sp.simplify(diff[i]) if sp.count_ops(diff[i]) < 60 else diff[i]
             lines.append(f"  row {i}: at ({at}) {lhs_label} = {l_val:.6g} but {rhs_label} = "
-                         f"{r_val:.6g}; difference {sp.simplify(diff[i]) if sp.count_ops(diff[i]) < 60 else diff[i]}")
+                         f"{r_val:.6g}; difference {shown}")
         raise SDCMismatchError(
             f"{lhs_label} != {rhs_label} in rows {sorted(bad)}:\n" + "\n".join(lines))
     if not unproven:

@@ -120,7 +120,7 @@ def _continuous(model, controller, x0, t_final, n_points, rtol, atol, method, li
     controller.reset()
     xs = sol.y[:n].T.copy()
     us, infos = [], []
-    for t, x in zip(sol.t, xs):
+    for t, x in zip(sol.t, xs, strict=False):
         us.append(_control_at(controller, x, t))
         infos.append(_info_or_default(controller))
     return Trajectory(sol.t, xs, np.array(us).reshape(len(us), -1), tuple(infos), False,
@@ -131,7 +131,7 @@ def _sampled(model, controller, x0, t_final, dt, rtol, atol, method, limit, para
              inputs, progress, label, sensor, observer, actuator):
     if not dt > 0:
         raise ValueError(f"dt must be positive, got {dt}")
-    steps = int(round(t_final / dt))
+    steps = round(t_final / dt)
     if steps < 1:
         raise ValueError(f"t_final {t_final} is shorter than one sample dt = {dt}")
     if observer is not None and sensor is None:

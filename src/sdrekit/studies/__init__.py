@@ -7,9 +7,9 @@ of this package; every module here except ``report`` is imported to find them.
 
 from __future__ import annotations
 
+import pkgutil
 from collections.abc import Callable
 from dataclasses import dataclass
-import pkgutil
 from importlib import import_module
 from pathlib import Path
 

@@ -85,18 +85,20 @@ def run(report, *, fast: bool = False) -> None:
     Q, R = case.Q_opt, case.R_opt
     report.text("Cost J = int x'Qx + u'Ru dt with Q = 2 I, R = 0.5 (the weights of the HJB "
                 "optimum, V(x0) = x1^2 + x2^2). Settling: |x|_inf within 2 % of |x0|_inf.")
-    t_final = 10.0
+    t_final = 8.0 if fast else 10.0
     rows = []
     for x0 in ((2.0, 2.0), (5.0, 5.0)):
         trajs = {}
         for label, ctrl in controllers().items():
+            if fast and label not in FIGURE_CURVES:
+                continue
             traj = simulate(case["A2"], ctrl, x0, t_final, label=label)
             trajs[label] = traj
             J, V = traj.cost(Q, R), case.optimal_cost(x0)
             rows.append((str(x0), label, J, V, J / V, traj.settling_time(0.02)))
         curves = [trajs[k] for k in FIGURE_CURVES]
         fig_no = {(2.0, 2.0): (1, 2), (5.0, 5.0): (3, 4)}[x0]
-        for state, no in zip((0, 1), fig_no):
+        for state, no in zip((0, 1), fig_no, strict=False):
             fig = plot.trajectory_figure(curves, state,
                                          title=f"x{state + 1} from x0 = {x0} (thesis fig 4.{no})")
             report.figure(fig, f"fig4_{no}_x{state + 1}_from_{int(x0[0])}_{int(x0[1])}",

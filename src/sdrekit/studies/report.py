@@ -93,5 +93,5 @@ class Report:
         path = self.out_dir / "report.md"
         ok, total = self.passed
         summary = f"\n**{ok} of {total} thesis values reproduced within tolerance.**\n"
-        path.write_text("\n".join(self.parts[:1] + [summary] + self.parts[1:]))
+        path.write_text("\n".join([*self.parts[:1], summary, *self.parts[1:]]))
         return path

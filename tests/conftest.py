@@ -1,0 +1,36 @@
+import matplotlib
+import numpy as np
+import pytest
+import sympy as sp
+from threadpoolctl import threadpool_limits
+
+import sdrekit as sk
+import sdrekit.systems
+
+matplotlib.use("Agg")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def single_threaded_blas():
+    """Small matrices: threaded BLAS only adds contention (25x slower on a loaded 2-core box)."""
+    with threadpool_limits(limits=1):
+        yield
+
+
+@pytest.fixture(scope="session")
+def erdem_case():
+    return sk.systems.erdem()
+
+
+@pytest.fixture()
+def xs():
+    """Seeded random states in [-3, 3]^2."""
+    return np.random.default_rng(1).uniform(-3, 3, (25, 2))
+
+
+@pytest.fixture(scope="session")
+def pendulum():
+    """A pendulum with a removable singularity in its SDC form."""
+    q, w, u = sp.symbols("q w u")
+    system = sk.System([q, w], [u], [w, -9.81 * sp.sin(q)], [[0], [1]], name="pendulum")
+    return system, sk.SDC(system, [[0, 1], [-9.81 * sp.sin(q) / q, 0]])
