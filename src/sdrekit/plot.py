@@ -28,9 +28,12 @@ def trajectory_figure(trajectories, state: int | str, *, title: str = "", refere
     """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.6))
-    for traj in trajectories:
+    styles = ("-", "--", "-.", ":")
+    for k, traj in enumerate(trajectories):
         idx = traj.state_names.index(state) if isinstance(state, str) else state
-        ax.plot(traj.t, traj.x[:, idx], label=traj.label or None)
+        # distinct styles and a wider first curve keep coincident trajectories visible
+        ax.plot(traj.t, traj.x[:, idx], styles[k % len(styles)], lw=3.0 if k == 0 else 1.6,
+                alpha=0.55 if k == 0 else 1.0, label=traj.label or None)
     name = state if isinstance(state, str) else (
         trajectories[0].state_names[state] if trajectories[0].state_names else f"x{state + 1}")
     if reference is not None:
