@@ -133,3 +133,16 @@ def test_lqr_from_system_about_an_equilibrium():
     # linearization about the hanging-down point pi: sin(x1) ~ -(x1 - pi)
     np.testing.assert_allclose(ctrl.A, [[0, 1], [-1, 0]], atol=1e-12)
     np.testing.assert_allclose(ctrl([np.pi, 0.0]), [0.0], atol=1e-12)
+
+
+def test_numeric_sdc_drives_sdre_and_simulation():
+    # a purely numeric model (callables) works like a symbolic one: Erdem A3
+    numeric = sk.NumericSDC(lambda x: [[-1, x[0] * x[1]], [-x[0] * x[1], -1 + x[0] ** 2]],
+                            lambda x: [0.0, x[0]], 2, 1)
+    ctrl = sk.SDRE(numeric, 2 * np.eye(2), 0.5)
+    assert ctrl([1.5, 2.0])[0] == pytest.approx(-6.0, rel=1e-9)
+    traj = sk.simulate(numeric, ctrl, [2.0, 2.0], 8.0, n_points=101)
+    assert traj.cost(2 * np.eye(2), 0.5) == pytest.approx(8.0, rel=1e-3)
+    bad = sk.NumericSDC(lambda x: np.eye(3), lambda x: [0.0, 1.0], 2, 1)
+    with pytest.raises(sk.ModelError, match=r"A\(x\) must be \(2, 2\), got \(3, 3\)"):
+        bad.A([1.0, 1.0])

@@ -11,6 +11,18 @@ from ._checks import check_solution, diagnose, validate
 __all__ = ["care", "dare"]
 
 
+def _solve(A, B, Q, R, *, discrete: bool, residual_tol: float | None):
+    A, B, Q, R = validate(A, B, Q, R)
+    solver = sla.solve_discrete_are if discrete else sla.solve_continuous_are
+    try:
+        X = solver(A, B, Q, R)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise RiccatiError("no stabilizing solution: " + diagnose(A, B, Q, discrete=discrete)) \
+            from exc
+    X, K, _ = check_solution(X, A, B, Q, R, discrete=discrete, residual_tol=residual_tol)
+    return X, K
+
+
 def care(A, B, Q, R, *, residual_tol: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Stabilizing solution of ``A'X + XA - XB R^-1 B'X + Q = 0`` and gain ``K = R^-1 B'X``.
 
@@ -26,14 +38,7 @@ def care(A, B, Q, R, *, residual_tol: float | None = None) -> tuple[np.ndarray, 
     RiccatiError
         When no stabilizing solution exists (the message says why) or the result is inaccurate.
     """
-    A, B, Q, R = validate(A, B, Q, R)
-    try:
-        X = sla.solve_continuous_are(A, B, Q, R)
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        raise RiccatiError("no stabilizing solution: " + diagnose(A, B, Q, discrete=False)) \
-            from exc
-    X, K, _ = check_solution(X, A, B, Q, R, discrete=False, residual_tol=residual_tol)
-    return X, K
+    return _solve(A, B, Q, R, discrete=False, residual_tol=residual_tol)
 
 
 def dare(A, B, Q, R, *, residual_tol: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -42,11 +47,4 @@ def dare(A, B, Q, R, *, residual_tol: float | None = None) -> tuple[np.ndarray, 
 
     Returns and raises as :func:`care`.
     """
-    A, B, Q, R = validate(A, B, Q, R)
-    try:
-        X = sla.solve_discrete_are(A, B, Q, R)
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        raise RiccatiError("no stabilizing solution: " + diagnose(A, B, Q, discrete=True)) \
-            from exc
-    X, K, _ = check_solution(X, A, B, Q, R, discrete=True, residual_tol=residual_tol)
-    return X, K
+    return _solve(A, B, Q, R, discrete=True, residual_tol=residual_tol)
