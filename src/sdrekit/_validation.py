@@ -49,11 +49,12 @@ def as_matrix(name: str, value, shape: tuple[int | None, int | None] | None = No
 def as_vector(name: str, value, size: int | None = None) -> np.ndarray:
     """Return ``value`` as a finite float64 1-D array of length ``size``."""
     try:
-        arr = np.asarray(value, dtype=float).reshape(-1) if np.ndim(value) <= 1 else None
+        arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be a numeric vector, got {value!r}") from exc
-    if arr is None:
-        raise ValueError(f"{name} must be a vector, got an array of shape {np.shape(value)}")
+    if arr.ndim > 1:
+        raise ValueError(f"{name} must be a vector, got an array of shape {arr.shape}")
+    arr = arr.reshape(-1)
     if size is not None and arr.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got {arr.shape}")
     return check_finite(name, arr)

@@ -2,7 +2,7 @@
 
 from numpy.linalg import LinAlgError
 
-__all__ = ["ModelError", "SDCMismatchError", "RiccatiError", "ControllerError"]
+__all__ = ["ModelError", "SDCMismatchError", "RiccatiError"]
 
 
 class ModelError(ValueError):
@@ -15,7 +15,3 @@ class SDCMismatchError(ModelError):
 
 class RiccatiError(LinAlgError):
     """A Riccati equation has no stabilizing solution, or the solver failed to find it."""
-
-
-class ControllerError(RuntimeError):
-    """A controller cannot produce an input at a state under its failure policy."""

@@ -132,10 +132,6 @@ class System:
         """Number of outputs (0 without ``h``)."""
         return 0 if self.h is None else self.h.shape[0]
 
-    @property
-    def parameter_symbols(self) -> tuple:
-        return tuple(self.parameters)
-
     # -- derived models ----------------------------------------------------------------------
     def with_parameters(self, values: Mapping | None = None, **named) -> System:
         """Return a copy with the given parameter values substituted into f, g and h."""
@@ -170,7 +166,7 @@ class System:
         if np.max(np.abs(resid)) > atol * (1.0 + np.max(np.abs(x_eq))):
             raise ModelError(f"({x_eq}, {u_eq}) is not an equilibrium of {self.name}: "
                              f"f + g u = {resid}")
-        return self._jac_x(x_eq, u_eq, params), self._g(x_eq, params)
+        return self._jacobian(np.concatenate([x_eq, u_eq]), params), self._g(x_eq, params)
 
     # -- numerics ----------------------------------------------------------------------------
     def rhs(self, x, u, *, params=None) -> np.ndarray:
@@ -200,12 +196,9 @@ class System:
         return self._compile(self.h)
 
     @cached_property
-    def _jac_x_full(self):
+    def _jacobian(self):
         jac, _ = self.jacobian()
         return CompiledMatrix(jac, self.states + self.inputs, self.parameters, name=self.name)
-
-    def _jac_x(self, x, u, params):
-        return self._jac_x_full(np.concatenate([x, u]), params)
 
     def __repr__(self) -> str:
         return (f"System({self.name!r}, states={[str(s) for s in self.states]}, "
