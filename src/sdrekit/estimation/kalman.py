@@ -10,7 +10,7 @@ from ..controllers.weights import Weight
 from ..model.discretize import discretize
 from ..riccati import dare
 
-__all__ = ["predict", "update", "KalmanFilter", "SDCKalmanFilter", "dlqe"]
+__all__ = ["KalmanFilter", "SDCKalmanFilter", "dlqe", "predict", "update"]
 
 
 def predict(x, P, F, Qd, Bu=None) -> tuple[np.ndarray, np.ndarray]:
@@ -69,6 +69,17 @@ def dlqe(A, G, C, QN, RN) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return L, P, np.linalg.eigvals(A - A @ L @ C)
 
 
+def _run(filt, ys, us):
+    ys = np.asarray(ys, dtype=float)
+    ys = ys.reshape(ys.shape[0], -1) if ys.ndim else ys.reshape(1, 1)
+    if us is not None:
+        us = np.asarray(us, dtype=float).reshape(ys.shape[0], -1)
+    out = np.empty((ys.shape[0], filt.x.size))
+    for k, y in enumerate(ys):
+        out[k] = filt.step(y, None if us is None else us[k])
+    return out
+
+
 class KalmanFilter:
     """A linear discrete Kalman filter holding its estimate; ``step(y, u)`` = predict + update.
 
@@ -111,6 +122,12 @@ class KalmanFilter:
         """Predict with ``u`` then update with ``y``; returns the new estimate."""
         self.predict(u)
         return self.update(y)
+
+    def run(self, ys, us=None) -> np.ndarray:
+        """:meth:`step` through measurements ``ys`` (N, p) or (N,), with inputs ``us`` (N, m);
+        returns the estimates (N, n). Continues from the current state (``reset()`` first for a
+        fresh run)."""
+        return _run(self, ys, us)
 
 
 class SDCKalmanFilter:
@@ -156,3 +173,10 @@ class SDCKalmanFilter:
         H = self.sdc.C(x, self.params)
         self.x, self.P, self.L = update(x, P, np.atleast_1d(y), H, self.Rv)
         return self.x
+
+    def run(self, ys, us=None) -> np.ndarray:
+        """:meth:`step` through measurements ``ys`` (N, p) or (N,), with inputs ``us`` (N, m);
+        returns the estimates (N, n). Continues from the current state (``reset()`` first for a
+        fresh run)."""
+        return _run(self, ys, us)
+

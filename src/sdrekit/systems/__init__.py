@@ -2,5 +2,6 @@
 
 from ._case import CaseStudy
 from .erdem import ErdemCase, erdem
+from .load_cell import LoadCellCase, load_cell
 
-__all__ = ["CaseStudy", "ErdemCase", "erdem"]
+__all__ = ["CaseStudy", "ErdemCase", "LoadCellCase", "erdem", "load_cell"]
