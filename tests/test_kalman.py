@@ -28,7 +28,7 @@ def test_class_equals_step_functions():
     Qd, Rv = 0.09 * G_CV @ G_CV.T, np.array([[0.25]])
     kf = KalmanFilter(F_CV, H_CV, Qd, Rv, [0.0, 0.0], np.eye(2), G=G_CV)
     x, P = np.zeros(2), np.eye(2)
-    for y, u in zip(ys, us):
+    for y, u in zip(ys, us, strict=True):
         x, P = predict(x, P, F_CV, Qd, G_CV @ [u])
         x, P, L = update(x, P, np.array([y]), H_CV, Rv)
         np.testing.assert_allclose(kf.step(y, u), x, rtol=1e-13, atol=1e-13)

@@ -44,7 +44,8 @@ def test_qa_is_the_block_inverse_gramian_of_5_12():
 
 
 def test_step_load_without_impact_overshoots_like_a_second_order_system():
-    # a product laid down in 1 ms from zero height is a step of w: overshoot exp(-pi z / sqrt(1-z^2))
+    # a product laid down in 1 ms from zero height is a step of w:
+    # overshoot exp(-pi z / sqrt(1 - z^2))
     w = 0.05
     sim = LoadCellSimulator(drop_height=0.0, pour_duration=1e-3, noise_std=0.0, lsb=0.0,
                             fs=2000.0, duration=1.5)

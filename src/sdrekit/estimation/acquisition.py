@@ -79,7 +79,7 @@ class Acquisition:
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("w") as fh:
             fh.write("\n".join(head) + "\n" + ",".join(names) + "\n")
-            np.savetxt(fh, body, delimiter=",", fmt="%.10g")
+            np.savetxt(fh, body, delimiter=",", fmt="%.17g")  # exact float64 round trip
         return path
 
     @classmethod

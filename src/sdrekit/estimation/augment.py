@@ -78,7 +78,7 @@ def augment_constant_inputs(sdc: SDC, inputs: Sequence | None = None, *,
         raise ModelError(f"new state names {[str(s) for s in new]} clash with the system's "
                          f"symbols {clash}")
     renamed = {**{p: new[chosen.index(i)] for p, i in ties.items()},
-               **{u: s for u, s in zip(chosen, new) if u != s}}
+               **{u: s for u, s in zip(chosen, new, strict=True) if u != s}}
     rest = [u for u in system.inputs if u not in chosen]
     col = {u: j for j, u in enumerate(system.inputs)}
     n, q, m_r = system.n, len(chosen), len(rest)

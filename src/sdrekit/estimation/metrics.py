@@ -4,12 +4,14 @@ tolerance band around the true weight, the overshoot, and the final error."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
 from .._validation import as_vector
 
-__all__ = ["WeighingMetrics", "band_entry_time", "final_error", "overshoot", "weighing_metrics"]
+__all__ = ["WeighingMetrics", "band_entry_time", "cycle_amplitude", "cycle_frequency",
+           "final_error", "overshoot", "weighing_metrics"]
 
 
 def _series(t, estimate):
@@ -119,3 +121,33 @@ def weighing_metrics(t, estimate, target: float, *, t_start: float = 0.0, band: 
     return WeighingMetrics(band_entry_time(t, estimate, target, band, t_start=t_start,
                                            min_hold=min_hold),
                            overshoot(t, estimate, target, t_start=t_start), err, std)
+
+
+def cycle_frequency(t, x) -> tuple[np.ndarray, np.ndarray]:
+    """Frequency of an oscillation from its upward zero crossings (linearly interpolated).
+
+    Returns
+    -------
+    t_mid, f : (K,) the middle of each cycle and its frequency [Hz]; empty with < 2 crossings.
+    """
+    t, x = _series(t, x)
+    k = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    tc = t[k] - x[k] * (t[k + 1] - t[k]) / (x[k + 1] - x[k])
+    if tc.size < 2:
+        return np.empty(0), np.empty(0)
+    return 0.5 * (tc[1:] + tc[:-1]), 1.0 / np.diff(tc)
+
+
+def cycle_amplitude(t, x) -> tuple[np.ndarray, np.ndarray]:
+    """Amplitude of each cycle: half the peak-to-peak between successive upward zero crossings.
+
+    Returns
+    -------
+    t_mid, a : (K,) the middle of each cycle and its amplitude.
+    """
+    t, x = _series(t, x)
+    k = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    if k.size < 2:
+        return np.empty(0), np.empty(0)
+    amp = np.array([0.5 * (x[a:b + 1].max() - x[a:b + 1].min()) for a, b in pairwise(k)])
+    return 0.5 * (t[k[1:]] + t[k[:-1]]), amp

@@ -35,7 +35,8 @@ class LoadCellCase(CaseStudy):
         kg (force ``u g``), parameter ``w`` the product mass in the moving mass ``w + M``.
     augmented : SDC
         (5.11): states ``(y, v, w)``, no input, ``A`` with a zero third row,
-        ``C = [k/g, 0, 0]``; built from (5.10) by :func:`~sdrekit.estimation.augment_constant_inputs`.
+        ``C = [k/g, 0, 0]``; built from (5.10) by
+        :func:`~sdrekit.estimation.augment_constant_inputs`.
     Ts : float
         Sample time of the thesis's filter (Appendix C).
     """
