@@ -225,17 +225,21 @@ def _findings(claims, table, sens) -> str:
         finite = {k: v[0] for k, v in res.items() if np.isfinite(v[0])}
         best = min(finite, key=finite.get) if finite else "none"
         fastest[best] = fastest.get(best, 0) + 1
+    both = [r for r in table.values()
+            if np.isfinite(r["SDC-KF Qa"][0]) and np.isfinite(r["SDC-KF Qd"][0])]
+    qd_first = sum(r["SDC-KF Qd"][0] < r["SDC-KF Qa"][0] for r in both)
+    only = {k: sum(np.isfinite(r[k][0]) and not np.isfinite(r[o][0]) for r in table.values())
+            for k, o in (("SDC-KF Qa", "SDC-KF Qd"), ("SDC-KF Qd", "SDC-KF Qa"))}
     lines.append("- Sweep: fastest estimator per (weight, noise) cell: "
-                 + ", ".join(f"{k} {v}" for k, v in sorted(fastest.items())) + f" of "
-                 f"{len(table)}. Qd is the fastest while the noise is small against the band; "
-                 "Qa tolerates the most noise; Qd's estimate follows the impact force, hence its "
-                 "overshoot.")
-    others = sorted({(r[0], r[1]) for r in sens if not r[-1].startswith("SDC-KF")})
+                 + ", ".join(f"{k} {v}" for k, v in sorted(fastest.items()))
+                 + f" of {len(table)}. Where both filters settle, Qd is faster than Qa in "
+                 f"{qd_first} of {len(both)} cells; Qa settles where Qd does not in "
+                 f"{only['SDC-KF Qa']} cells, Qd where Qa does not in {only['SDC-KF Qd']}.")
+    others = [r for r in sens if not r[-1].startswith("SDC-KF")]
     if others:
         lines.append("- Sensitivity: a non-Kalman estimator is fastest in "
-                     + ", ".join(f"{a} ({b})" for a, b in others)
-                     + ": with a gentle (long) pour the oscillation is small and min/max or the "
-                     "prefiltered signal settle first, while Qa's smoothing costs time.")
+                     + ", ".join(f"{r[0]} ({r[1]}, {r[-1]}; prefiltered overshoot "
+                                 f"{r[2].split('/')[1].strip()} %)" for r in others) + ".")
     else:
         lines.append("- Sensitivity: an SDC-KF is fastest in every simulator variant tried.")
     return "\n".join(lines)
