@@ -157,7 +157,9 @@ def run(report, *, fast: bool = False) -> None:
         "(calibrated away on 1000 samples at rest), 0.05 m/s^2 white noise (assumed) and int16 "
         "quantization at +-24 g. Statistics over the second half of the run. The law is "
         "Appendix B's (pump while z < 0 and x2 >= 0); (5.5) as printed says z > 0, which pumps "
-        "only above the reference and leaves the plate at the amplitude of the start-up kicks.")
+        "only above the reference and leaves the plate at the amplitude of the start-up kicks. "
+        "(Appendix B's firmware also sets its reference to 1.04e-3 m, `A = 1.04e-3 * w0`; the "
+        "study uses x1_ref = 1.14e-3 m of (5.4).)")
     report.table(["loop", "amplitude [mm]", "min [mm]", "max [mm]", "error vs x1_ref [%]",
                   "frequency [Hz]", "duty (u = 160 V)"], rows)
     tol = X1_REF * EPSILON / (2 * (X1_REF * case.w0) ** 2)
