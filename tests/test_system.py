@@ -68,3 +68,9 @@ def test_linearize_at_origin_and_off_equilibrium():
     np.testing.assert_allclose(B, [[0.0], [0.0]])
     with pytest.raises(sk.ModelError, match="not an equilibrium"):
         erdem_system().linearize([1.0, 1.0])
+
+
+def test_autonomous_system_without_inputs():
+    s = sk.System([x1, x2], [], [x2, -x1], [])
+    assert s.m == 0 and s.g.shape == (2, 0)
+    np.testing.assert_allclose(s.rhs([1.0, 2.0], []), [2.0, -1.0])

@@ -40,6 +40,8 @@ def _column(name: str, expr, rows: int | None) -> sp.ImmutableMatrix:
 
 def _matrix(name: str, expr, shape: tuple[int, int]) -> sp.ImmutableMatrix:
     mat = sp.ImmutableMatrix(sp.sympify(expr))
+    if mat.shape == (0, 0) and 0 in shape:
+        return sp.ImmutableMatrix(sp.zeros(*shape))
     if mat.shape != shape and shape[1] == 1 and mat.shape == (1, shape[0]):
         mat = mat.T
     if mat.shape != shape:
