@@ -158,6 +158,12 @@ def test_motor_model_is_not_stabilizable_four_state_model_is(case):
         sk.LQR.from_system(case.motor_system, np.diag([1e3, 1, 5e3, 1e2, 1e2]), 1.0, dt=DT)
 
 
+def test_linear_zone_is_four_degrees_on_phi(case):
+    zone = case.linear_zone()
+    assert zone(np.array([0.0, 0.0, np.radians(3.9), 0.0]))
+    assert not zone(np.array([0.0, 0.0, -np.radians(4.1), 0.0]))
+
+
 def test_dead_zone():
     dz = sk.DeadZone(4.0)
     np.testing.assert_array_equal(dz([3.9]), [0.0])

@@ -3,7 +3,8 @@
 from .base import Controller, StepInfo
 from .laws import FeedbackLaw
 from .lqr import LQR
+from .met_sdre import METSDRE
 from .sdre import SDRE
 from .weights import InverseGramian
 
-__all__ = ["Controller", "StepInfo", "LQR", "SDRE", "FeedbackLaw", "InverseGramian"]
+__all__ = ["LQR", "METSDRE", "SDRE", "Controller", "FeedbackLaw", "InverseGramian", "StepInfo"]
