@@ -1,7 +1,7 @@
 """sdrekit: State-Dependent Riccati Equation control and SDC filtering, verified end to end."""
 
 from . import estimation, riccati, systems
-from .controllers import LQR, METSDRE, SDRE, Controller, FeedbackLaw, InverseGramian, StepInfo
+from .controllers import LQR, METSDRE, MPC, SDRE, Controller, FeedbackLaw, InverseGramian, StepInfo
 from .exceptions import ModelError, RiccatiError, SDCMismatchError
 from .model import SDC, NumericSDC, System
 from .model.discretize import discretize
@@ -10,7 +10,7 @@ from .sim import Trajectory, simulate
 from .sim.actuators import DeadZone
 
 __all__ = [
-    "LQR", "METSDRE", "SDC", "SDRE",
+    "LQR", "METSDRE", "MPC", "SDC", "SDRE",
     "Controller", "DeadZone", "FeedbackLaw", "InverseGramian", "ModelError", "NumericSDC",
     "RiccatiError", "SDCMismatchError", "StepInfo", "System", "Trajectory",
     "discretize", "dlqr", "estimation", "lqr", "riccati", "simulate", "systems",

@@ -4,7 +4,9 @@ from .base import Controller, StepInfo
 from .laws import FeedbackLaw
 from .lqr import LQR
 from .met_sdre import METSDRE
+from .mpc import MPC
 from .sdre import SDRE
 from .weights import InverseGramian
 
-__all__ = ["LQR", "METSDRE", "SDRE", "Controller", "FeedbackLaw", "InverseGramian", "StepInfo"]
+__all__ = ["LQR", "METSDRE", "MPC", "SDRE", "Controller", "FeedbackLaw", "InverseGramian",
+           "StepInfo"]
