@@ -8,7 +8,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.discretize import discretize
 from ..riccati import care, dare
 from .base import Controller, StepInfo
 from .sdre import SDRE
@@ -108,14 +107,9 @@ class METSDRE(Controller):
         self.zone_steps = self.sdre_steps = 0
 
     def _origin_design(self):
-        origin = np.zeros(self.n)
-        A, B = self.sdre.sdc.A(origin, self.sdre.params), self.sdre.sdc.B(origin, self.sdre.params)
-        Q, R = self.sdre.Q(origin, A), self.sdre.R(origin, A)
-        if self.sdre.dt is None:
-            S, K = care(A, B, Q, R)
-        else:
-            A, B = discretize(A, B, self.sdre.dt, self.sdre.discretization)
-            S, K = dare(A, B, Q, R)
+        """``(K0, S0, E0)``: the exact Riccati solution of the SDRE's own model at the origin."""
+        A, B, Q, R = self.sdre._matrices(np.zeros(self.n))
+        S, K = care(A, B, Q, R) if self.sdre.dt is None else dare(A, B, Q, R)
         return K, S, np.linalg.eigvals(A - B @ K)
 
     def inside(self, x) -> bool:

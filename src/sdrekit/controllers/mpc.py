@@ -107,16 +107,14 @@ class MPC(Controller):
         """Condensed QP in ``U = (u_0, ..., u_{N-1})``: with ``X = Phi x0 + Gamma U`` the cost is
         ``U'H U + 2 x0'F'U + const``, i.e. OSQP's ``1/2 U'(2H)U + (2F x0)'U``, scaled by 1/2."""
         n, m, N = self.n, self.m, self.N
-        Phi = np.zeros(((N + 1) * n, n))
+        powers = [np.eye(n)]
+        for _ in range(N):
+            powers.append(self.A @ powers[-1])
+        Phi = np.vstack(powers)
         Gamma = np.zeros(((N + 1) * n, N * m))
-        Ak = np.eye(n)
-        for k in range(N + 1):
-            Phi[k * n:(k + 1) * n] = Ak
-            Ak = self.A @ Ak
         for k in range(1, N + 1):
             for j in range(k):
-                Gamma[k * n:(k + 1) * n, j * m:(j + 1) * m] = (
-                    np.linalg.matrix_power(self.A, k - 1 - j) @ self.B)
+                Gamma[k * n:(k + 1) * n, j * m:(j + 1) * m] = powers[k - 1 - j] @ self.B
         Qbar = np.kron(np.eye(N + 1), self.Q)
         Qbar[N * n:, N * n:] = P
         Rbar = np.kron(np.eye(N), self.R)
@@ -128,10 +126,10 @@ class MPC(Controller):
         self.K = Kfull[:m]
         self.E = np.linalg.eigvals(self.A - self.B @ self.K)
         if self.bounds is None:
-            lo = np.full(N * m, -np.inf)
-            hi = np.full(N * m, np.inf)
+            lo, hi = np.full(N * m, -np.inf), np.full(N * m, np.inf)
         else:
             lo, hi = np.tile(self.bounds[0], N), np.tile(self.bounds[1], N)
+        self._lo, self._hi = lo, hi
         osqp = _osqp()
         self._solver = osqp.OSQP()
         settings = {"verbose": False, "eps_abs": eps, "eps_rel": eps, "max_iter": max_iter}
@@ -163,8 +161,7 @@ class MPC(Controller):
         U = None if res.x is None else np.asarray(res.x, dtype=float)
         if U is None or U.shape != (N * m,) or not np.all(np.isfinite(U)):
             return self._failure(x, status)
-        if self.bounds is not None:
-            U = np.clip(U, np.tile(self.bounds[0], N), np.tile(self.bounds[1], N))
+        U = np.clip(U, self._lo, self._hi)
         self.plan = U.reshape(N, m)
         u = self.plan[0].copy()
         message = "" if status == "solved" else f"OSQP: {status} after {self.iterations} iterations"
