@@ -75,8 +75,8 @@ class METSDRE(Controller):
     deviation : float, optional
         Instead of ``zone``: the zone ``||A(x) - A(0)||_ord <= deviation`` (:class:`DeviationBound`).
     ord : matrix norm of ``deviation`` (default Frobenius).
-    saturation : float or (low, high), optional
-        Defaults to the SDRE's bounds.
+    saturation : "sdre", float, (low, high) or None
+        Input bounds; ``"sdre"`` (default) takes the SDRE's, ``None`` removes them.
 
     Attributes
     ----------
