@@ -338,7 +338,8 @@ def _sweep_section(report, ctrls, loop, fast):
     grid = (6.0, 10.0, 14.0) if fast else (6.0, 8.0, 10.0, 12.0, 14.0)
     resolution = 0.5 if fast else 0.02
     rows, outcomes, limits = [], {}, {}
-    for name, ctrl in ctrls.items():
+    swept = {n: c for n, c in ctrls.items() if not fast or n in ("LQR", SDRE_FP)}
+    for name, ctrl in swept.items():
         lo, hi, outcome = threshold(ctrl, loop, grid=grid, resolution=resolution)
         outcomes[name], limits[name] = outcome, lo
         rows.append((name, lo, hi, len(outcome)))
@@ -346,7 +347,8 @@ def _sweep_section(report, ctrls, loop, fast):
     best = max(limits.values())
     above10 = [n for n, v in limits.items() if v > 10.0]
     report.text(
-        f"Initial angles from rest, resolution {resolution} deg, same noise for all. Thesis: "
+        f"Initial angles from rest, resolution {resolution} deg, same noise for all"
+        + (" (fast mode: LQR and fixed-point SDRE only)" if fast else "") + ". Thesis: "
         "\"beyond about 10 deg only SDRE still works\". Measured: "
         + ", ".join(f"{n} {v:.2f}" for n, v in limits.items()) + " deg; controllers beyond 10 "
         f"deg: {', '.join(above10) or 'none'}. **The claim is "
@@ -461,7 +463,9 @@ def _unbounded_section(report, loop, fast):
     report.section("Without the +-12 V bound: where the SDRE's nonlinearity pays")
     ctrls = controllers(u_max=None)
     del ctrls["MPC"]   # without bounds the MPC is the LQR (DARE terminal weight)
-    unbounded = replace(loop, stop_bound=1e3)
+    if fast:
+        ctrls = {n: ctrls[n] for n in ("LQR", SDRE_FP)}
+    unbounded = replace(loop, stop_bound=15.0)   # balanced runs stay below 8 (cart speed)
     grid = (30.0, 50.0, 70.0) if fast else (30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
     rows, outcomes, limits = [], {}, {}
     for name, ctrl in ctrls.items():
