@@ -1,18 +1,19 @@
 """sdrekit: State-Dependent Riccati Equation control and SDC filtering, verified end to end."""
 
 from . import estimation, riccati, systems
-from .controllers import LQR, SDRE, Controller, FeedbackLaw, InverseGramian, StepInfo
-from .exceptions import ModelError, RiccatiError, SDCMismatchError
+from .controllers import LQR, METSDRE, MPC, SDRE, Controller, FeedbackLaw, InverseGramian, StepInfo
+from .exceptions import ControllerError, ModelError, RiccatiError, SDCMismatchError
 from .model import SDC, NumericSDC, System
 from .model.discretize import discretize
 from .riccati import dlqr, lqr
 from .sim import Trajectory, simulate
+from .sim.actuators import DeadZone
 
 __all__ = [
     "System", "SDC", "NumericSDC", "discretize",
     "riccati", "lqr", "dlqr", "estimation", "systems",
-    "Controller", "StepInfo", "LQR", "SDRE", "FeedbackLaw", "InverseGramian",
-    "simulate", "Trajectory",
-    "ModelError", "SDCMismatchError", "RiccatiError",
+    "Controller", "StepInfo", "LQR", "SDRE", "METSDRE", "MPC", "FeedbackLaw", "InverseGramian",
+    "simulate", "Trajectory", "DeadZone",
+    "ModelError", "SDCMismatchError", "RiccatiError", "ControllerError",
 ]
 __version__ = "0.1.0"

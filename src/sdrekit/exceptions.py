@@ -2,7 +2,7 @@
 
 from numpy.linalg import LinAlgError
 
-__all__ = ["ModelError", "SDCMismatchError", "RiccatiError"]
+__all__ = ["ModelError", "SDCMismatchError", "RiccatiError", "ControllerError"]
 
 
 class ModelError(ValueError):
@@ -15,3 +15,8 @@ class SDCMismatchError(ModelError):
 
 class RiccatiError(LinAlgError):
     """A Riccati equation has no stabilizing solution, or the solver failed to find it."""
+
+
+class ControllerError(RuntimeError):
+    """A controller cannot produce an input at a state under its failure policy (e.g. an MPC
+    whose QP solver returned no usable solution)."""

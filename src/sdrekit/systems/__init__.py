@@ -1,9 +1,10 @@
 """The thesis's case studies, each a :class:`CaseStudy` with ``.system`` and ``.sdc``."""
 
 from ._case import CaseStudy
+from .cartpole import CartPoleCase, cartpole
 from .erdem import ErdemCase, erdem
 from .load_cell import LoadCellCase, load_cell
 from .vibratory_feeder import BangOff, FeederCase, vibratory_feeder
 
-__all__ = ["BangOff", "CaseStudy", "ErdemCase", "FeederCase", "LoadCellCase", "erdem",
-           "load_cell", "vibratory_feeder"]
+__all__ = ["BangOff", "CartPoleCase", "CaseStudy", "ErdemCase", "FeederCase", "LoadCellCase",
+           "cartpole", "erdem", "load_cell", "vibratory_feeder"]
