@@ -119,3 +119,12 @@ def test_fixed_point_recursion_converges_to_dare():
     np.testing.assert_allclose(Kf, K, rtol=1e-8)
     _, _, short = dare_fixed_point(A, B, Q, R, iterations=2)
     assert not short.converged and short.iterations == 2
+
+
+def test_uncontrollable_mode_on_the_unit_circle_is_not_hidden():
+    # Appendix A's 5-state cart-pole keeps a conserved momentum (eigenvalue 1, uncontrollable);
+    # SciPy returns a huge X whose closed loop has a pole 1e-15 inside the circle.
+    case = sk.systems.cartpole()
+    Ad, Bd = case.discrete_model(0.02, "euler", motor=True)
+    with pytest.raises(sk.RiccatiError, match=r"not stabilizable.*eigenvalue 1 "):
+        dare(Ad, Bd, np.diag([1e3, 1, 5e3, 1e2, 1e2]), 1.0)

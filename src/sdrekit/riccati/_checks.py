@@ -45,6 +45,18 @@ def diagnose(A, B, Q, *, discrete: bool) -> str:
     return "the solver did not converge to a stabilizing solution (problem too ill-conditioned)"
 
 
+_STABILITY_MARGIN = 1e-8
+
+
+def _strictly_stable(eigs: np.ndarray, *, discrete: bool) -> bool:
+    """Closed-loop eigenvalues clear of the stability boundary by a relative margin: a pole
+    within 1e-8 of it means the "stabilizing" solution is numerically infinite."""
+    if discrete:
+        return bool(np.max(np.abs(eigs)) < 1.0 - _STABILITY_MARGIN)
+    scale = max(1.0, float(np.max(np.abs(eigs))))
+    return bool(np.max(eigs.real) < -_STABILITY_MARGIN * scale)
+
+
 def _relative_residual(X, A, B, Q, R, *, discrete: bool) -> float:
     res = residual(X, A, B, Q, R, discrete=discrete)
     XB = X @ B
@@ -84,8 +96,7 @@ def check_solution(X, A, B, Q, R, *, discrete: bool, residual_tol: float | None 
             raise RiccatiError("no stabilizing solution: " + diagnose(A, B, Q, discrete=discrete))
         K = gain(X, A, B, R, discrete=discrete)
         closed = np.linalg.eigvals(A - B @ K)
-        stable = np.all(np.abs(closed) < 1) if discrete else np.all(closed.real < 0)
-        if not stable:
+        if not _strictly_stable(closed, discrete=discrete):
             raise RiccatiError("no stabilizing solution: " + diagnose(A, B, Q, discrete=discrete))
         rel = _relative_residual(X, A, B, Q, R, discrete=discrete)
         if rel <= tol:
