@@ -1,0 +1,13 @@
+"""Embedded C from sdrekit controllers and observers, checked against the Python reference.
+
+``generate_c(obj, out_dir)`` writes a self-contained C99 library (one ``.c``, one ``.h`` and a
+README) for an :class:`~sdrekit.SDRE` (Newton-Kleinman, Hewer or the thesis's fixed-point
+recursion), a MET-SDRE, or an :class:`~sdrekit.estimation.SDCKalmanFilter`. ``build`` compiles it
+with gcc and :class:`CController` / :class:`CObserver` run it from Python through ctypes, behind
+the same interfaces as the Python objects.
+"""
+
+from .build import GCC_FLAGS, CController, CObserver, build, load
+from .generate import GeneratedC, generate_c
+
+__all__ = ["generate_c", "GeneratedC", "build", "load", "CController", "CObserver", "GCC_FLAGS"]

@@ -1,0 +1,10 @@
+/* requires: chol */
+/* 1 when the symmetric N x N matrix p is positive definite (copied to work, N * N reals). */
+static int positive_definite(const real p[N * N], real work[N * N])
+{
+    int i;
+    for (i = 0; i < N * N; ++i) {
+        work[i] = p[i];
+    }
+    return cholesky(work, N);
+}
