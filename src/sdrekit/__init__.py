@@ -1,6 +1,6 @@
 """sdrekit: State-Dependent Riccati Equation control and SDC filtering, verified end to end."""
 
-from . import estimation, riccati
+from . import codegen, estimation, riccati
 from .controllers import LQR, SDRE, Controller, FeedbackLaw, InverseGramian, StepInfo
 from .exceptions import ModelError, RiccatiError, SDCMismatchError
 from .model import SDC, NumericSDC, System
@@ -10,7 +10,7 @@ from .sim import Trajectory, simulate
 
 __all__ = [
     "System", "SDC", "NumericSDC", "discretize",
-    "riccati", "lqr", "dlqr", "estimation",
+    "riccati", "lqr", "dlqr", "estimation", "codegen",
     "Controller", "StepInfo", "LQR", "SDRE", "FeedbackLaw", "InverseGramian",
     "simulate", "Trajectory",
     "ModelError", "SDCMismatchError", "RiccatiError",

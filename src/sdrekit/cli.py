@@ -61,3 +61,100 @@ def _run_all(names, out, fast) -> None:
                       f"{report.out_dir / 'report.md'}")
     if failed:
         console.print(f"[yellow]{failed} thesis values differ beyond tolerance (see the reports)")
+
+
+def _diag(text: str | None, size: int, default: float, name: str):
+    import numpy as np
+
+    if text is None:
+        return default * np.eye(size)
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise typer.BadParameter(f"{name} must be comma-separated numbers, got {text!r}") from None
+    if len(values) == 1:
+        values = values * size
+    if len(values) != size:
+        raise typer.BadParameter(f"{name} needs {size} values (or one), got {len(values)}")
+    return np.diag(values)
+
+
+def _case_study(name: str):
+    import sdrekit.systems as systems
+
+    factories = {n: getattr(systems, n) for n in systems.__all__
+                 if n.islower() and callable(getattr(systems, n))}
+    if name not in factories:
+        console.print(f"[red]unknown system {name!r}[/red]; available: "
+                      f"{', '.join(sorted(factories))}")
+        raise typer.Exit(2)
+    return factories[name]()
+
+
+@app.command("codegen")
+def codegen_command(
+    system: str = typer.Argument(..., help="A case study of sdrekit.systems, e.g. 'erdem'."),
+    out: Path = typer.Option(Path("codegen"), "--out", "-o", help="Output directory."),
+    kind: str = typer.Option("sdre", "--kind", help="sdre, met-sdre or kf."),
+    form: str = typer.Option(None, "--form", help="Parametrization name (default: the case's)."),
+    q: str = typer.Option(None, "--q", help="Diagonal of Q (Qd for kf), comma-separated; "
+                                            "default identity."),
+    r: str = typer.Option(None, "--r", help="Diagonal of R (Rv for kf); default identity "
+                                            "(0 for kf)."),
+    dt: float = typer.Option(None, "--dt", help="Sample time: a discrete SDRE (Euler), required "
+                                                "for kf."),
+    solver: str = typer.Option("newton", "--solver", help="newton (Newton-Kleinman or Hewer) "
+                                                          "or fixed-point (thesis (4.7))."),
+    saturation: float = typer.Option(None, "--saturation", help="Input bound |u| <= value."),
+    zone_state: str = typer.Option(None, "--zone-state", help="MET-SDRE: the state of the "
+                                                              "linear zone |x_i| < bound."),
+    zone_bound: float = typer.Option(None, "--zone-bound", help="MET-SDRE: the bound."),
+    real: str = typer.Option("double", "--real", help="double or float."),
+    prefix: str = typer.Option(None, "--prefix", help="Prefix of the C names."),
+    check: bool = typer.Option(False, "--check", help="Compile it with gcc -Wall -Wextra "
+                                                      "-std=c99 -pedantic -Werror."),
+) -> None:
+    """Generate the embedded C library of an SDRE, MET-SDRE or SDC Kalman filter."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from . import SDRE, codegen
+    from .estimation import SDCKalmanFilter
+
+    case = _case_study(system)
+    sdc = case.sdc if form is None else case[form]
+    if kind == "kf":
+        if dt is None:
+            raise typer.BadParameter("kf needs --dt")
+        obj = SDCKalmanFilter(sdc, dt, _diag(q, sdc.n, 1.0, "--q"), _diag(r, sdc.p, 0.0, "--r"),
+                              np.zeros(sdc.n), np.eye(sdc.n))
+    elif kind in ("sdre", "met-sdre"):
+        if solver not in ("newton", "fixed-point"):
+            raise typer.BadParameter(f"--solver must be newton or fixed-point, got {solver!r}")
+        obj = SDRE(sdc, _diag(q, sdc.n, 1.0, "--q"), _diag(r, sdc.m, 1.0, "--r"), dt=dt,
+                   discretization="euler", solver="schur" if solver == "newton" else solver,
+                   saturation=saturation)
+        if kind == "met-sdre":
+            names = [str(s) for s in sdc.system.states]
+            if zone_state not in names or zone_bound is None:
+                raise typer.BadParameter(f"met-sdre needs --zone-state (one of {names}) and "
+                                         "--zone-bound")
+            design = codegen.spec.resolve(obj, real=real)
+            obj = SimpleNamespace(sdre=obj, K0=design.K_cold, zone=SimpleNamespace(
+                index=names.index(zone_state), bound=zone_bound))
+    else:
+        raise typer.BadParameter(f"--kind must be sdre, met-sdre or kf, got {kind!r}")
+    try:
+        gen = codegen.generate_c(obj, out, real=real, prefix=prefix)
+    except (TypeError, ValueError) as exc:
+        console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(2) from exc
+    console.print(f"{gen.c_path}, {gen.h_path}, {gen.readme_path}: {gen.design.method}, "
+                  f"worst case ~{gen.budget['worst_case_ops']} multiply-adds per step")
+    if check:
+        from .codegen.build import build
+
+        with console.status("compiling ..."):
+            build(gen)
+        console.print("[green]compiled with -Wall -Wextra -std=c99 -pedantic -Werror[/green]")

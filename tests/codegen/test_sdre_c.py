@@ -52,7 +52,7 @@ def test_cartpole_gain_and_riccati_solution(cartpole_twin):
     x = np.array([0.1, -0.2, np.radians(15.0), 0.3])
     py.reset()
     c.reset()
-    K_py, S_py, E_py = py.gain(x)
+    K_py, S_py, _ = py.gain(x)
     K_c, S_c, E_c = c.gain(x)
     if py.solver != "fixed-point":  # a converged Newton/Hewer equals the Schur solution
         assert rel_err(S_c, S_py) <= TOL[real]
@@ -63,7 +63,7 @@ def test_cartpole_gain_and_riccati_solution(cartpole_twin):
 
 
 def test_iterations_stay_within_the_budget(cartpole, cartpole_twin):
-    real, py, c = cartpole_twin
+    _, py, c = cartpole_twin
     c.reset()
     budget = c.generated.budget
     worst = budget.get("max_iterations_first", budget["max_iterations"])
@@ -91,7 +91,7 @@ def test_erdem_thesis_riccati_values_from_c(erdem, codegen_dir, weight, P_thesis
     Q = 10 * np.eye(2) if weight == "10I" else sk.InverseGramian()
     py = sk.SDRE(erdem["A2"], Q, 1.0)
     c = codegen.CController(codegen.generate_c(py, codegen_dir / f"erdem-{weight}"))
-    K, S, E = c.gain([2.0, 2.0])
+    _, S, E = c.gain([2.0, 2.0])
     np.testing.assert_allclose(S, P_thesis, atol=1e-4)
     assert max(E, key=lambda z: z.imag) == pytest.approx(eig_thesis, abs=1e-3)
     assert rel_err(S, py.gain([2.0, 2.0])[1]) <= 1e-12

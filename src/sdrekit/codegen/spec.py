@@ -135,9 +135,9 @@ def _weight(w: Weight, label: str, *, allow_gramian: bool):
         return w.constant, None
     if w.kind == "inverse-gramian" and allow_gramian:
         return None, float(w.spec.fill)
-    raise ValueError(f"{label} is a state-dependent {w.kind} weight; generate_c supports a constant "
-                     f"{label}{' or InverseGramian()' if allow_gramian else ''}: a Python callable "
-                     "cannot be translated to C")
+    raise ValueError(f"{label} is a state-dependent {w.kind} weight; generate_c supports a "
+                     f"constant {label}{' or InverseGramian()' if allow_gramian else ''}: a Python "
+                     "callable cannot be translated to C")
 
 
 def _saturation(ctrl):
