@@ -22,7 +22,8 @@ import numpy as np
 from .build import GCC_FLAGS, build
 from .generate import GeneratedC
 
-__all__ = ["time_c_steps", "time_python_steps", "callgrind_steps", "bench_case", "format_rows"]
+__all__ = ["time_c_steps", "time_python_steps", "callgrind_steps", "bench_case", "bench_rows",
+           "format_rows"]
 
 
 def _driver(gen: GeneratedC, workdir: Path) -> Path:
@@ -60,6 +61,7 @@ def time_c_steps(gen: GeneratedC, inputs, *, repeats: int = 200, workdir=None) -
         step (from an untimed pass).
     """
     work = Path(workdir or tempfile.mkdtemp(prefix="sdrekit-bench-"))
+    work.mkdir(parents=True, exist_ok=True)
     so = build(gen, out=work, extra_sources=[_driver(gen, work)], name=f"{gen.prefix}_bench")
     lib = ctypes.CDLL(str(so))
     real = ctypes.c_double if gen.real == "double" else ctypes.c_float
@@ -100,6 +102,7 @@ def callgrind_steps(gen: GeneratedC, inputs, *, workdir=None) -> np.ndarray | No
     if valgrind is None:
         return None
     work = Path(workdir or tempfile.mkdtemp(prefix="sdrekit-cg-"))
+    work.mkdir(parents=True, exist_ok=True)
     exe = work / f"{gen.prefix}_cg"
     cmd = ["gcc", *GCC_FLAGS[:1], "-g", "-std=c99", f"-I{gen.out_dir}", "-o", str(exe),
            str(gen.c_path), str(_driver(gen, work)), "-lm"]
@@ -152,6 +155,29 @@ def bench_case(label: str, gen: GeneratedC, reference, inputs, *, repeats: int =
             else:
                 row["ir_budget"] = int(ir.max())
     return row
+
+
+def bench_rows(cases, *, reals=("double", "float"), repeats: int = 200,
+               instructions: bool = True, workdir=None) -> list[dict]:
+    """Generate, compile and benchmark each case in each arithmetic (for ``sdrekit bench``).
+
+    Parameters
+    ----------
+    cases : iterable of ``(label, reference, inputs)``
+        A Python controller or SDC Kalman filter and the states (or measurements) to step through,
+        typically a closed-loop trajectory of the reference.
+    """
+    from .generate import generate_c
+
+    root = Path(workdir or tempfile.mkdtemp(prefix="sdrekit-bench-"))
+    rows = []
+    for label, reference, inputs in cases:
+        for real in reals:
+            slug = re.sub(r"[^A-Za-z0-9]+", "_", f"{label}_{real}").strip("_").lower()
+            gen = generate_c(reference, root / slug, real=real, prefix=f"b_{slug}")
+            rows.append(bench_case(label, gen, reference, inputs, repeats=repeats,
+                                   instructions=instructions))
+    return rows
 
 
 def format_rows(rows: list[dict]) -> str:

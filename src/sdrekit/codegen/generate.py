@@ -24,6 +24,8 @@ def _version() -> str:
 
     return __version__
 
+
+# R_ABS is a macro rather than fabs: with -ffreestanding gcc does not inline library calls
 _ABS = "((v) < 0 ? -(v) : (v))"
 _MATH = {
     "double": {"ABS(v)": _ABS, "SQRT": "sqrt", "SIN": "sin", "SINH": "sinh", "TAN": "tan",
@@ -33,7 +35,6 @@ _MATH = {
               "EXPM1": "expm1f", "LOG1P": "log1pf", "EPS": "FLT_EPSILON", "MAX": "FLT_MAX",
               "MIN": "FLT_MIN"},
 }
-# R_ABS is a macro rather than fabs: with -ffreestanding gcc does not inline library calls
 _SERIES_BELOW = "1e-4"  # as sdrekit.model.singular
 
 
@@ -133,8 +134,11 @@ class _Numbers:
         return text + self.suffix
 
     def array(self, name: str, values, doc: str, dims: str) -> str:
-        flat = [self(v) for v in np.asarray(values, dtype=float).ravel()]
-        rows = [", ".join(flat[i:i + 4]) for i in range(0, len(flat), 4)]
+        """``static const real NAME[dims]``, one matrix row per line."""
+        values = np.atleast_1d(np.asarray(values, dtype=float))
+        width = values.shape[1] if values.ndim == 2 else 6
+        flat = [self(v) for v in values.ravel()]
+        rows = [", ".join(flat[i:i + width]) for i in range(0, len(flat), width)]
         body = ",\n    ".join(rows)
         return f"/* {doc} */\nstatic const real {name}[{dims}] = {{\n    {body}\n}};\n"
 
@@ -241,7 +245,9 @@ def _constants(design: Design, num: _Numbers) -> str:
         defines += [f"#define NEWTON_MAX_ITER {d.max_iterations}  /* {solve} solves per attempt; "
                     "at most 2 attempts (warm, cold) per step */",
                     f"#define NEWTON_TOL ((real){num(d.tol)})  /* stop when ||P_k+1 - P_k||_F "
-                    "<= NEWTON_TOL ||P_k+1||_F */"]
+                    "<= NEWTON_TOL ||P_k+1||_F */",
+                    f"#define NEWTON_STALL ((real){num(100 * d.tol)})  /* or when below this "
+                    "the change no longer halves */"]
     if d.zone is not None:
         parts.append(num.array("K_ZONE", d.K_zone, "MET-SDRE gain inside the linear zone "
                                "(M x N): the LQR gain", "M * N"))
@@ -287,9 +293,12 @@ def _q_setup(design: Design, pu: str) -> str:
 
 
 def _step_body(design: Design, pu: str) -> str:
-    fallback = "ZERO_GAIN" if design.on_failure == "zero" else "s->K"
-    solve = ("status = sdre_solve(s, x);\n"
-             f"k = (status & {pu}_FAILED) ? {fallback} : s->K;")
+    if design.on_failure == "zero":
+        solve = ("status = sdre_solve(s, x);\n"
+                 f"k = (status & {pu}_FAILED) ? ZERO_GAIN : s->K;   /* on failure u = 0 */")
+    else:
+        solve = ("status = sdre_solve(s, x);\n"
+                 "k = s->K;   /* the new gain, or on FAILED the last good gain, held */")
     if design.zone is None:
         return "\n".join("    " + ln for ln in solve.splitlines())
     inner = "\n".join("        " + ln for ln in solve.splitlines())
@@ -321,7 +330,16 @@ def _kf_parts(design: Design, pu: str) -> dict:
                   "                for (c = 0; c < NY; ++c) {\n"
                   "                    v += L[i * NY + l] * RV[l * NY + c] * L[j * NY + c];\n"
                   "                }\n            }\n")
-    return {"KF_MODEL": model.rstrip("\n"), "KF_INPUT": inp.rstrip("\n"), "KF_JOSEPH_RV": joseph,
+    reset_qd = ""
+    if design.Q is None:
+        b_arg = ", s->g" if m else ""
+        reset_qd = ("    {PREFIX}_sdc(X0, s->f" + b_arg + ");   /* first Qd: at x0, or fill */\n"
+                    "    if (!inverse_gramian(s->f, s->qd, s->gw)) {\n"
+                    "        for (i = 0; i < N * N; ++i) {\n"
+                    "            s->qd[i] = (i % (N + 1) == 0) ? GRAMIAN_FILL : 0;\n"
+                    "        }\n    }\n")
+    return {"KF_RESET_QD": reset_qd,
+            "KF_MODEL": model.rstrip("\n"), "KF_INPUT": inp.rstrip("\n"), "KF_JOSEPH_RV": joseph,
             "QD_ENTRY": "QD[i * N + j]" if design.Q is not None else "s->qd[i * N + j]"}
 
 

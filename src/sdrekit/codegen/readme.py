@@ -20,18 +20,20 @@ Newton-Kleinman, warm-started from the previous step's P:
 
     (A - B K_k)' P_k+1 + P_k+1 (A - B K_k) = -(Q + K_k' R K_k),   K_k+1 = R^-1 B' P_k+1
 
-Each Lyapunov equation is solved as the N(N+1)/2 symmetric Kronecker system by LU with partial
-pivoting (fixed size). `P_k+1 > 0` (Cholesky) certifies that `A - B K_k+1` is Hurwitz. Then
-`u = -K x`.""",
+until the relative change of P is below NEWTON_TOL (or stops shrinking below NEWTON_STALL: the
+rounding level), at most NEWTON_MAX_ITER times. Each Lyapunov equation is solved as the
+N(N+1)/2 symmetric Kronecker system by LU with partial pivoting (fixed size). `P_k+1 > 0`
+(Cholesky) certifies that `A - B K_k+1` is Hurwitz. Then `u = -K x`.""",
     "hewer": """The model is discretized by Euler, `Ad = I + DT A(x)`, `Bd = DT B(x)` (thesis
 (4.18)-(4.19)), and the DARE solved by Hewer's method, warm-started from the previous P:
 
     (Ad - Bd K_k)' P_k+1 (Ad - Bd K_k) - P_k+1 = -(Q + K_k' R K_k)
     K_k+1 = (R + Bd' P_k+1 Bd)^-1 Bd' P_k+1 Ad
 
-Each Stein equation is solved as the N(N+1)/2 symmetric Kronecker system by LU with partial
-pivoting. `P_k+1 > 0` (Cholesky) certifies that `Ad - Bd K_k+1` is Schur stable. Then
-`u = -K x`.""",
+until the relative change of P is below NEWTON_TOL (or stops shrinking below NEWTON_STALL: the
+rounding level), at most NEWTON_MAX_ITER times. Each Stein equation is solved as the N(N+1)/2
+symmetric Kronecker system by LU with partial pivoting. `P_k+1 > 0` (Cholesky) certifies that
+`Ad - Bd K_k+1` is Schur stable. Then `u = -K x`.""",
     "fixed-point": """The model is discretized by Euler, `Ad = I + DT A(x)`, `Bd = DT B(x)` (thesis
 (4.18)-(4.19)), and the DARE approached by the thesis's recursion (4.7), warm-started from the
 previous P (Q at init), with the fixed budgets of Appendix A:

@@ -178,6 +178,7 @@ def _resolve_sdre(sdre, *, real, max_iterations, tol, cold_start, kind="sdre", z
     Q, fill = _weight(sdre.Q, "Q", allow_gramian=True)
     R, _ = _weight(sdre.R, "R", allow_gramian=False)
     n, m = sdre.n, sdre.m
+    substitutions = _substitutions(sdc, sdre.params)
     x_cold = np.zeros(n) if cold_start is None else np.asarray(cold_start, dtype=float)
     if x_cold.shape != (n,):
         raise ValueError(f"cold_start must have shape ({n},), got {x_cold.shape}")
@@ -208,7 +209,7 @@ def _resolve_sdre(sdre, *, real, max_iterations, tol, cold_start, kind="sdre", z
         raise ValueError(f"tol must be positive, got {tol}")
     sat = _saturation(sdre) if isinstance(saturation, str) else saturation
     return Design(kind=kind, method=method, sdc=sdc,
-                  substitutions=_substitutions(sdc, sdre.params), n=n, m=m, dt=sdre.dt, Q=Q,
+                  substitutions=substitutions, n=n, m=m, dt=sdre.dt, Q=Q,
                   gramian_fill=fill, R=R, saturation=sat, on_failure=policy, K_cold=K_cold,
                   P_init=np.asarray(P_init, dtype=float), zone=zone, K_zone=K_zone,
                   max_iterations=iters, tol=tol_value,

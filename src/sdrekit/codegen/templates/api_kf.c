@@ -17,7 +17,7 @@ void @P@_reset(@P@_t *s)
     for (i = 0; i < N * N; ++i) {
         s->P[i] = P0[i];
     }
-    s->status = 0;
+@KF_RESET_QD@    s->status = 0;
     s->steps = 0;
     s->skipped = 0;
 }

@@ -5,15 +5,20 @@
  *   From a stabilizing K_0, for k = 0, 1, ...:
  *     (Ad - Bd K_k)' P_k+1 (Ad - Bd K_k) - P_k+1 = -(Q + K_k' R K_k)      (Stein, lyapunov_d)
  *     K_k+1 = (R + Bd'P_k+1 Bd)^-1 Bd'P_k+1 Ad
- *   stopping when ||P_k+1 - P_k||_F <= NEWTON_TOL ||P_k+1||_F or after NEWTON_MAX_ITER solves.
+ *   stopping when ||P_k+1 - P_k||_F <= NEWTON_TOL ||P_k+1||_F, when the change is below
+ *   NEWTON_STALL but no longer halves (the rounding level: quadratic convergence has ended),
+ *   or after NEWTON_MAX_ITER solves.
  *   Certificate (Cholesky): P_k+1 > 0 proves Ad - Bd K_k+1 Schur stable, since with
  *   D = K_k+1 - K_k and G = R + Bd'P_k+1 Bd
  *     (Ad - Bd K_k+1)' P_k+1 (Ad - Bd K_k+1) - P_k+1 = -(Q + K_k+1' R K_k+1 + D' G D) < 0. */
 
-/* Hewer from s->kw (K_0 in, final gain out) and s->pw (see newton_kleinman). */
+/* Hewer from s->kw (K_0 in, final gain out) and s->pw (the P that K_0 came from when warm;
+ * final P out). Returns the number of Stein solves, negated when an iterate failed its
+ * certificate; *converged as in newton_kleinman. */
 static int hewer(@P@_t *s, const real q[N * N], int warm, int *converged)
 {
     int it;
+    real previous = R_MAX;
     *converged = 0;
     for (it = 1; it <= NEWTON_MAX_ITER; ++it) {
         real change;
@@ -27,10 +32,11 @@ static int hewer(@P@_t *s, const real q[N * N], int warm, int *converged)
         if (!gain_dare(s, s->a, s->b, s->pw, s->kw)) {
             return -it;
         }
-        if (change <= NEWTON_TOL) {
-            *converged = 1;
+        if (change <= NEWTON_TOL || (change <= NEWTON_STALL && change > (real)0.5 * previous)) {
+            *converged = 1;   /* at the tolerance, or at the rounding level (no more progress) */
             return it;
         }
+        previous = change;
     }
     return NEWTON_MAX_ITER;
 }

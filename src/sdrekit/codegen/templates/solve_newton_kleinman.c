@@ -4,10 +4,12 @@
  *   From a stabilizing K_0, for k = 0, 1, ...:
  *     (A - B K_k)' P_k+1 + P_k+1 (A - B K_k) = -(Q + K_k' R K_k)        (Lyapunov, lyapunov_c)
  *     K_k+1 = R^-1 B' P_k+1
- *   stopping when ||P_k+1 - P_k||_F <= NEWTON_TOL ||P_k+1||_F or after NEWTON_MAX_ITER solves.
+ *   stopping when ||P_k+1 - P_k||_F <= NEWTON_TOL ||P_k+1||_F, when the change is below
+ *   NEWTON_STALL but no longer halves (the rounding level: quadratic convergence has ended),
+ *   or after NEWTON_MAX_ITER solves.
  *   Certificate (Cholesky): P_k+1 > 0 proves A - B K_k+1 Hurwitz, since with D = K_k+1 - K_k
  *     (A - B K_k+1)' P_k+1 + P_k+1 (A - B K_k+1) = -(Q + K_k+1' R K_k+1 + D' R D) < 0  (Q > 0).
- *   If K_0 does not stabilize A - B K_0, P_1 is not positive definite and the attempt fails. */
+ *   If A - B K_0 is not Hurwitz, P_1 is not positive definite and the attempt fails. */
 
 /* K = R^-1 B' P */
 static void gain_care(const real b[N * M], const real p[N * N], real k[M * N])
@@ -36,10 +38,12 @@ static void gain_care(const real b[N * M], const real p[N * N], real k[M * N])
 
 /* Newton-Kleinman from s->kw (K_0 in, final gain out) and s->pw (the P that K_0 came from when
  * warm, else ignored; final P out). Returns the number of Lyapunov solves, negated when an
- * iterate failed its certificate; *converged tells whether NEWTON_TOL was met. */
+ * iterate failed its certificate; *converged tells whether the iterations stopped before the
+ * budget (NEWTON_TOL or NEWTON_STALL). */
 static int newton_kleinman(@P@_t *s, const real q[N * N], int warm, int *converged)
 {
     int it;
+    real previous = R_MAX;
     *converged = 0;
     for (it = 1; it <= NEWTON_MAX_ITER; ++it) {
         real change;
@@ -51,10 +55,11 @@ static int newton_kleinman(@P@_t *s, const real q[N * N], int warm, int *converg
         change = (warm || it > 1) ? relative_change(s->pn, s->pw) : R_MAX;
         copy(s->pw, s->pn, N * N);
         gain_care(s->b, s->pw, s->kw);
-        if (change <= NEWTON_TOL) {
-            *converged = 1;
+        if (change <= NEWTON_TOL || (change <= NEWTON_STALL && change > (real)0.5 * previous)) {
+            *converged = 1;   /* at the tolerance, or at the rounding level (no more progress) */
             return it;
         }
+        previous = change;
     }
     return NEWTON_MAX_ITER;
 }
