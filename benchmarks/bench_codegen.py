@@ -5,7 +5,9 @@
 Prints a Markdown table: C and Python microseconds per step (medians over passes of a recorded
 closed-loop trajectory, the Python step timed in the same process), their ratio, the iterations
 done against the fixed budget, and callgrind instruction counts (mean, max, and the straight-line
-fit of instructions against iterations evaluated at the budget: the worst case).
+fit of instructions against iterations evaluated at the budget: the worst case). The "full
+budget" rows disable the tolerance, so that every step runs NEWTON_MAX_ITER solves: the
+worst-case time of a warm-started step (a failed warm start adds at most as much again).
 """
 
 from __future__ import annotations
@@ -22,7 +24,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(ROOT / "tests" / "codegen"))  # thesis models until sdrekit.systems has them
 
-import sdrekit as sk  # noqa: E402
 from codegen_models import (  # noqa: E402
     CARTPOLE_DT,
     CARTPOLE_Q,
@@ -37,6 +38,8 @@ from codegen_models import (  # noqa: E402
     random_sdc,
     state_bound,
 )
+
+import sdrekit as sk  # noqa: E402
 from sdrekit.codegen.bench import bench_rows, format_rows  # noqa: E402
 from sdrekit.estimation import SDCKalmanFilter  # noqa: E402
 from sdrekit.riccati import dlqr  # noqa: E402
@@ -60,12 +63,15 @@ def cases(fast: bool):
                         ("cart-pole SDRE (thesis 4.7)", fixed),
                         ("cart-pole MET-SDRE (thesis 4.7)", met)):
         out.append((label, ctrl, sk.simulate(cp, ctrl, x0, horizon, dt=CARTPOLE_DT).x))
+    # the worst case of the warm-started Newton: no tolerance, every step runs NEWTON_MAX_ITER
+    out.append(("cart-pole SDRE, full budget", newton, out[0][2], {"tol": 1e-30}))
     rnd = random_sdc(5, 1, 20)
     rng = np.random.default_rng(20)
     Q, R = np.diag(rng.uniform(5.0, 50.0, 5)), np.diag(rng.uniform(0.1, 1.0, 1))
     x5 = rng.uniform(-0.5, 0.5, 5)
     for ctrl in (sk.SDRE(rnd, Q, R), sk.SDRE(rnd, Q, R, dt=0.02, discretization="euler")):
         out.append(("random SDC", ctrl, sk.simulate(rnd, ctrl, x5, horizon, dt=0.02).x))
+    out.append(("random SDC, full budget", out[-2][1], out[-2][2], {"tol": 1e-30}))
     kf = SDCKalmanFilter(load_cell_sdc(), LOAD_CELL_DT, LOAD_CELL_QD, 0.0, np.zeros(3),
                          np.diag([1e-6, 1e-3, 1.0]))
     steps = 100 if fast else 400

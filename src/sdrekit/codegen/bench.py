@@ -163,18 +163,20 @@ def bench_rows(cases, *, reals=("double", "float"), repeats: int = 200,
 
     Parameters
     ----------
-    cases : iterable of ``(label, reference, inputs)``
-        A Python controller or SDC Kalman filter and the states (or measurements) to step through,
-        typically a closed-loop trajectory of the reference.
+    cases : iterable of ``(label, reference, inputs)`` or ``(label, reference, inputs, options)``
+        A Python controller or SDC Kalman filter, the states (or measurements) to step through,
+        typically a closed-loop trajectory of the reference, and keyword options of
+        :func:`~sdrekit.codegen.generate_c` (e.g. ``tol`` to force the full budget).
     """
     from .generate import generate_c
 
     root = Path(workdir or tempfile.mkdtemp(prefix="sdrekit-bench-"))
     rows = []
-    for label, reference, inputs in cases:
+    for k, (label, reference, inputs, *options) in enumerate(cases):
         for real in reals:
-            slug = re.sub(r"[^A-Za-z0-9]+", "_", f"{label}_{real}").strip("_").lower()
-            gen = generate_c(reference, root / slug, real=real, prefix=f"b_{slug}")
+            slug = re.sub(r"[^A-Za-z0-9]+", "_", f"{k}_{label}_{real}").strip("_").lower()
+            gen = generate_c(reference, root / slug, real=real, prefix=f"b_{slug}",
+                             **(options[0] if options else {}))
             rows.append(bench_case(label, gen, reference, inputs, repeats=repeats,
                                    instructions=instructions))
     return rows

@@ -122,12 +122,17 @@ class _Numbers:
     """Numeric literals of one real type."""
 
     def __init__(self, real: str):
+        self.real = real
         self.suffix = "F" if real == "float" else ""
+        self.info = np.finfo(np.float32 if real == "float" else np.float64)
 
-    def __call__(self, value: float) -> str:
+    def __call__(self, value: float, name: str = "a constant") -> str:
         value = float(value)
         if not np.isfinite(value):
-            raise ValueError(f"cannot embed the non-finite constant {value}")
+            raise ValueError(f"cannot embed the non-finite {name} {value}")
+        if value != 0 and not self.info.tiny <= abs(value) <= self.info.max:
+            raise ValueError(f"{name} = {value:g} is outside the normal range of {self.real} "
+                             f"({self.info.tiny:.3g} to {self.info.max:.3g})")
         text = repr(value)
         if "e" not in text and "." not in text:
             text += ".0"
@@ -137,7 +142,7 @@ class _Numbers:
         """``static const real NAME[dims]``, one matrix row per line."""
         values = np.atleast_1d(np.asarray(values, dtype=float))
         width = values.shape[1] if values.ndim == 2 else 6
-        flat = [self(v) for v in values.ravel()]
+        flat = [self(v, name) for v in values.ravel()]
         rows = [", ".join(flat[i:i + width]) for i in range(0, len(flat), width)]
         body = ",\n    ".join(rows)
         return f"/* {doc} */\nstatic const real {name}[{dims}] = {{\n    {body}\n}};\n"
@@ -244,9 +249,10 @@ def _constants(design: Design, num: _Numbers) -> str:
         solve = "Lyapunov" if d.method == "newton-kleinman" else "Stein"
         defines += [f"#define NEWTON_MAX_ITER {d.max_iterations}  /* {solve} solves per attempt; "
                     "at most 2 attempts (warm, cold) per step */",
-                    f"#define NEWTON_TOL ((real){num(d.tol)})  /* stop when ||P_k+1 - P_k||_F "
-                    "<= NEWTON_TOL ||P_k+1||_F */",
-                    f"#define NEWTON_STALL ((real){num(100 * d.tol)})  /* or when below this "
+                    f"#define NEWTON_TOL ((real){num(d.tol, 'tol')})  /* stop when "
+                    "||P_k+1 - P_k||_F <= NEWTON_TOL ||P_k+1||_F */",
+                    f"#define NEWTON_STALL ((real){num(100 * d.tol, '100 tol')})  /* or when "
+                    "below this "
                     "the change no longer halves */"]
     if d.zone is not None:
         parts.append(num.array("K_ZONE", d.K_zone, "MET-SDRE gain inside the linear zone "
