@@ -4,7 +4,8 @@
 README) for an :class:`~sdrekit.SDRE` (Newton-Kleinman, Hewer or the thesis's fixed-point
 recursion), a MET-SDRE, or an :class:`~sdrekit.estimation.SDCKalmanFilter`. ``build`` compiles it
 with gcc and :class:`CController` / :class:`CObserver` run it from Python through ctypes, behind
-the same interfaces as the Python objects.
+the same interfaces as the Python objects (software-in-the-loop). :mod:`sdrekit.codegen.bench`
+times the generated steps beside the Python reference (``bench_rows``, ``format_rows``).
 """
 
 from .build import GCC_FLAGS, CController, CObserver, build, load
