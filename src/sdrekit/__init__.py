@@ -1,6 +1,6 @@
 """sdrekit: State-Dependent Riccati Equation control and SDC filtering, verified end to end."""
 
-from . import estimation, riccati, systems
+from . import codegen, estimation, riccati, systems
 from .controllers import LQR, METSDRE, MPC, SDRE, Controller, FeedbackLaw, InverseGramian, StepInfo
 from .exceptions import ControllerError, ModelError, RiccatiError, SDCMismatchError
 from .model import SDC, NumericSDC, System
@@ -11,7 +11,7 @@ from .sim.actuators import DeadZone
 
 __all__ = [
     "System", "SDC", "NumericSDC", "discretize",
-    "riccati", "lqr", "dlqr", "estimation", "systems",
+    "riccati", "lqr", "dlqr", "estimation", "systems", "codegen",
     "Controller", "StepInfo", "LQR", "SDRE", "METSDRE", "MPC", "FeedbackLaw", "InverseGramian",
     "simulate", "Trajectory", "DeadZone",
     "ModelError", "SDCMismatchError", "RiccatiError", "ControllerError",
