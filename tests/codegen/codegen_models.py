@@ -1,5 +1,4 @@
-"""Thesis models for the codegen tests, defined here while ``sdrekit.systems`` has no cart-pole
-or load cell in this tree (they are preferred when present), and random SDC systems."""
+"""Thesis models for the codegen tests (from ``sdrekit.systems``) and random SDC systems."""
 
 from __future__ import annotations
 
@@ -11,10 +10,6 @@ import sympy as sp
 import sdrekit as sk
 import sdrekit.systems
 
-# thesis Table 4.1 (cart, pendulum) and Table 4.2 (motor HN-GH35GMA)
-TABLE_4_1 = {"M": 2.683, "m": 0.062, "L": 0.303, "b": 0.15, "J_p": 0.0019874, "g": 9.8065,
-             "R_r": 0.0605}
-TABLE_4_2 = {"K_t": 0.3152, "K_e": 0.4090, "R_a": 7.49, "B_m": 0.007, "J": 0.0018}
 # thesis Appendix A (on the 4 mechanical states) and §4.3
 CARTPOLE_Q = np.diag([1e3, 1.0, 5e3, 1e2])
 CARTPOLE_R = 1.0
@@ -27,48 +22,13 @@ LOAD_CELL_QD = np.diag([1e-5, 1e-2, 1.0])
 
 
 def cartpole_sdc():
-    """The cart-pole (4.14) with the motor force (4.15), SDC form (4.16), Tables 4.1-4.2.
-
-    A first-order motor on Table 4.2 gives ``beta = J K_p / (tau_p R_r) = K_t / (R_a R_r)`` and
-    ``gamma = J / (tau_p R_r^2) = (R_a B_m + K_t K_e) / (R_a R_r^2)`` (SPEC §4).
-    """
-    if hasattr(sk.systems, "cartpole"):
-        return sk.systems.cartpole().sdc
-    P = {k: sp.Symbol(k, positive=True) for k in {**TABLE_4_1, **TABLE_4_2}}
-    M, m, L, b, Jp, g, Rr = (P[k] for k in ("M", "m", "L", "b", "J_p", "g", "R_r"))
-    Kt, Ke, Ra, Bm = (P[k] for k in ("K_t", "K_e", "R_a", "B_m"))
-    beta = Kt / (Ra * Rr)
-    gamma = (Ra * Bm + Kt * Ke) / (Ra * Rr**2)
-    x, v, phi, w, E = sp.symbols("x v phi w E")
-    s3, c3 = sp.sin(phi), sp.cos(phi)
-    inertia, mass = Jp + m * L**2, M + m
-    eta = inertia * mass - m**2 * L**2 * c3**2                      # eta_nl of (4.16)
-    force = -(b + gamma) * v + m * L * w**2 * s3
-    f = [v, (inertia * force - m**2 * L**2 * g * s3 * c3) / eta,
-         w, (mass * m * g * L * s3 - m * L * c3 * force) / eta]
-    gcol = [[0], [inertia * beta / eta], [0], [-m * L * c3 * beta / eta]]
-    A = [[0, 1, 0, 0],
-         [0, -(b + gamma) * inertia / eta, -s3 * c3 * m**2 * L**2 * g / (phi * eta),
-          m * L * s3 * w * inertia / eta],
-         [0, 0, 0, 1],
-         [0, m * L * (b + gamma) * c3 / eta, m * g * L * s3 * mass / (phi * eta),
-          -m**2 * L**2 * s3 * c3 * w / eta]]
-    values = {**TABLE_4_1, **TABLE_4_2}
-    system = sk.System([x, v, phi, w], [E], f, gcol, h=[x, phi], outputs=("x", "phi"),
-                       parameters={P[k]: values[k] for k in P}, name="cartpole")
-    return sk.SDC(system, A, C=[[1, 0, 0, 0], [0, 0, 1, 0]], name="(4.16)")
+    """The cart-pole (4.14)-(4.16) with Tables 4.1-4.2."""
+    return sk.systems.cartpole().sdc
 
 
 def load_cell_sdc():
     """The load cell with the weight as third state, thesis (5.11): no input, C = [k/g, 0, 0]."""
-    yv, v, w = sp.symbols("y v w")
-    M, c, k, g = (sp.Symbol(s, positive=True) for s in ("M", "c", "k", "g"))
-    system = sk.System([yv, v, w], [], [v, (-k * yv - c * v + g * w) / (w + M), 0],
-                       sp.zeros(3, 0), h=[k / g * yv], outputs=("signal",),
-                       parameters={M: LOAD_CELL["M"], c: LOAD_CELL["c"], k: LOAD_CELL["k"],
-                                   g: LOAD_CELL["g"]}, name="load_cell")
-    A = [[0, 1, 0], [-k / (w + M), -c / (w + M), g / (w + M)], [0, 0, 0]]
-    return sk.SDC(system, A, C=[[k / g, 0, 0]], name="(5.11)")
+    return sk.systems.load_cell().augmented
 
 
 def load_cell_measurements(weight=0.05, steps=400, seed=3, noise=2e-4):

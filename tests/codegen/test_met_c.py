@@ -78,9 +78,7 @@ def test_deviation_zone_on_erdem(codegen_dir, order):
     assert [info.path == "lqr-zone" for info in run.info] == inside
 
 
-def test_sdrekit_metsdre_when_available(cartpole, codegen_dir):
-    if not hasattr(sk, "METSDRE"):
-        pytest.skip("sdrekit.METSDRE is not in this tree (the cart-pole issue adds it)")
+def test_sdrekit_metsdre_generates_and_matches(cartpole, codegen_dir):
     met = sk.METSDRE(_thesis_sdre(cartpole))
     c = codegen.CController(codegen.generate_c(met, codegen_dir / "metsdre"))
     x0 = np.array([0.0, 0.0, np.radians(10.0), 0.0])
