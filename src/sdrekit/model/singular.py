@@ -147,7 +147,10 @@ def _pair_mul(expr: sp.Mul, states: set) -> sp.Expr:
             func, arg = match
             for den, k in dens:
                 ratio = sp.cancel(arg / den)
-                if ratio != 0 and not (ratio.free_symbols & states):
+                # F(a)/den = ratio * F(a)/a, exact whenever ratio = a/den is a polynomial in the
+                # states (a constant, or e.g. x2 for sin(x1*x2)/x1)
+                if ratio != 0 and (not (ratio.free_symbols & states)
+                                   or ratio.is_polynomial(*states)):
                     j = min(int(exp_), int(k))
                     powers[base] = exp_ - j
                     powers[den] = -(k - j)
