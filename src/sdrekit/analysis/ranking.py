@@ -26,6 +26,10 @@ from .pointwise import region as make_region
 __all__ = ["rank_parametrizations", "Ranking", "RankEntry"]
 
 
+def _short(text: str, width: int = 140) -> str:
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
 def _state(x) -> str:
     return "(" + ", ".join(f"{v:.4g}" for v in np.asarray(x, dtype=float)) + ")"
 
@@ -114,7 +118,7 @@ class Ranking:
             row = [k, e.name, e.margin_median, e.margin_min, share, *e.costs]
             if e.optimal is not None:
                 row.append(e.ratio)
-            row.append("; ".join(e.failures) if e.failures else "none")
+            row.append("; ".join(_short(f) for f in e.failures) if e.failures else "none")
             rows.append(row)
         return headers, rows
 

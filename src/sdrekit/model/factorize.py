@@ -489,7 +489,8 @@ def equivalent(A, B, states, *, parameters: Mapping | None = None, points: int =
     """Whether two matrices of expressions are the same functions of the states.
 
     Exact when their difference expands to zero; otherwise compared at ``points`` seeded random
-    states (removable singularities at their limit) to ``rtol``.
+    states in ``[-0.9, 0.9]^n`` (inside the chart of a change of variables ``s = sin q``;
+    removable singularities at their limit) to ``rtol``.
 
     Parameters
     ----------
@@ -509,7 +510,10 @@ def equivalent(A, B, states, *, parameters: Mapping | None = None, points: int =
     from .compile import CompiledMatrix
 
     rng = np.random.default_rng(seed)
-    X = rng.uniform(-1.5, 1.5, (points, len(states)))
-    ca = CompiledMatrix(A.xreplace(subs), states).batch(X)
-    cb = CompiledMatrix(B.xreplace(subs), states).batch(X)
+    X = rng.uniform(-0.9, 0.9, (points, len(states)))
+    with np.errstate(all="ignore"):
+        ca = CompiledMatrix(A.xreplace(subs), states).batch(X)
+        cb = CompiledMatrix(B.xreplace(subs), states).batch(X)
+    if not (np.all(np.isfinite(ca)) and np.all(np.isfinite(cb))):
+        return False
     return bool(np.all(np.abs(ca - cb) <= rtol * (1.0 + np.abs(ca) + np.abs(cb))))

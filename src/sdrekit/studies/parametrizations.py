@@ -215,7 +215,7 @@ def _surfaces(report, case, fast: bool):
 def _ranking(report, case, cands, found, fast: bool):
     report.section("Ranking the candidates (Q = 2 I, R = 0.5, against the HJB optimum)")
     chosen = {f"{k} = {v.name}": v for k, v in found.items() if v is not None}
-    extra = [c for c in cands if c not in chosen.values()][: (2 if fast else 6)]
+    extra = [c for c in cands if c not in chosen.values()][: (1 if fast else 6)]
     for c in extra:
         chosen[c.name] = c
     x0s = [(2.0, 2.0)] if fast else [(2.0, 2.0), (5.0, 5.0)]
@@ -266,7 +266,7 @@ def _blend(report, case, fast: bool):
     from ..controllers import SDRE
     from ..sim import simulate
 
-    alphas = (0.0, 0.5, 1.0) if fast else (0.0, 0.25, 0.5, 0.75, 1.0)
+    alphas = (0.5,) if fast else (0.0, 0.25, 0.5, 0.75, 1.0)
     rows = []
     for a in alphas:
         sdc = blend([case["A2"], case["A3"]], [1 - sp.Rational(a), sp.Rational(a)])
