@@ -189,3 +189,13 @@ def test_every_candidate_reproduces_f_and_is_finite_at_singular_points(system):
         lhs = np.einsum("nij,nj->ni", A, pts)
         rhs = np.array([system.rhs(p, [0.0]) for p in pts])
         np.testing.assert_allclose(lhs, rhs, rtol=1e-9, atol=1e-9)
+
+
+def test_symbolic_parameters_are_coefficients():
+    x1, x2, u, a = sp.symbols("x1 x2 u a")
+    plant = sk.System([x1, x2], [u], [-a * x1 + x1 * x2**2, -x2], [[0], [x1]],
+                      parameters={a: None})
+    cands = sk.factorize(plant, budget=4)
+    assert len(cands) == 4
+    assert sp.expand(cands[0].A_expr[0, 0] - (x2**2 - a)) == 0
+    np.testing.assert_allclose(cands[1].A([1.0, 2.0], params={"a": 3.0}), [[-3, 2], [0, -1]])

@@ -265,9 +265,13 @@ def _round_robin(generators):
                 active.remove(gen)
 
 
-def _fingerprint(A, states, aux: Mapping, rng_points) -> tuple | None:
-    """``A`` at fixed random states, rounded: equal parametrizations give equal prints."""
-    safe = sp.Matrix(A).xreplace(dict(aux))
+def _fingerprint(A, states, aux: Mapping, parameters: Mapping, rng_points) -> tuple | None:
+    """``A`` at fixed random states, rounded: equal parametrizations give equal prints (``None``
+    when it cannot be evaluated, e.g. with parameters that have no value)."""
+    values = {p: sp.Float(v) for p, v in parameters.items() if v is not None}
+    safe = sp.Matrix(A).xreplace(dict(aux)).xreplace(values)
+    if safe.free_symbols - set(states):
+        return None
     try:
         fn = sp.lambdify(list(states), list(safe), "numpy")
         with np.errstate(all="ignore"):
@@ -464,7 +468,7 @@ def factorize(system: System, *, budget: int = 32, zero_sum="auto", zero_sum_deg
         if exact in seen_exact:
             continue
         seen_exact.add(exact)
-        fp = _fingerprint(A, states, aux, probe)
+        fp = _fingerprint(A, states, aux, target.parameters, probe)
         if fp is not None and fp in seen_print:
             continue
         if fp is not None:
