@@ -1,0 +1,131 @@
+"""One step of the SDC Kalman filter as a single compiled call (thesis ch. 5).
+
+At the current estimate ``x``: ``A(x)``, ``B(x)`` from the generated model, ``F, G`` by Euler or
+zero-order hold, predict ``x <- F x + G u``, ``P <- F P F' + Qd``; then ``H = C(x)`` at the
+prediction and the Joseph-form update with ``L = P H' (H P H' + Rv)^-1``. The estimate and
+covariance are replaced only when the step succeeds, so a declined step (status < 0) leaves
+them for the Python implementation to redo and report.
+
+Layout: ``iws`` holds the slots ``K_*`` and the offsets of :data:`BLOCKS` in ``ws``, whose header
+is ``[dt]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .expm import discretize
+from .linalg import matmul, matmul_nt, solve_spd, symmetrize
+from .options import entry
+from .pointers import call_model
+
+K_N, K_M, K_P, K_NP, K_METHOD, K_ADDR_A, K_ADDR_B, K_ADDR_C, K_HAS_U = range(9)
+K_OFF = 9
+BLOCKS = ("p", "x", "P", "Qd", "Rv", "A", "B", "F", "G", "H", "L")
+K_SIZE = K_OFF + len(BLOCKS)
+F_DT, F_HEADER = 0, 1
+NOT_PD, MODEL_NOT_FINITE, DISC_FAILED = -1, -8, -7
+
+
+def block_shapes(n, m, p, n_params):
+    """Shape of each float block of :data:`BLOCKS`."""
+    return {"p": (n_params,), "x": (n,), "P": (n, n), "Qd": (n, n), "Rv": (p, p),
+            "A": (n, n), "B": (n, m), "F": (n, n), "G": (n, m), "H": (p, n), "L": (n, p)}
+
+
+@entry
+def kf_step(y, u, ws, iws):
+    """Predict with ``u`` and update with ``y``; 0, or a negative status (nothing changed)."""
+    n, m, p, npar = iws[K_N], iws[K_M], iws[K_P], iws[K_NP]
+    o = iws[K_OFF:]
+    par = ws[o[0]:o[0] + npar]
+    x = ws[o[1]:o[1] + n]
+    P = ws[o[2]:o[2] + n * n].reshape((n, n))
+    Qd = ws[o[3]:o[3] + n * n].reshape((n, n))
+    Rv = ws[o[4]:o[4] + p * p].reshape((p, p))
+    a_flat = ws[o[5]:o[5] + n * n]
+    b_flat = ws[o[6]:o[6] + n * m]
+    h_flat = ws[o[9]:o[9] + p * n]
+    A = a_flat.reshape((n, n))
+    B = b_flat.reshape((n, m))
+    F = ws[o[7]:o[7] + n * n].reshape((n, n))
+    G = ws[o[8]:o[8] + n * m].reshape((n, m))
+    H = h_flat.reshape((p, n))
+    L = ws[o[10]:o[10] + n * p].reshape((n, p))
+    call_model(iws[K_ADDR_A], x, x, par, a_flat)
+    call_model(iws[K_ADDR_B], x, x, par, b_flat)
+    for v in a_flat:
+        if not np.isfinite(v):
+            return MODEL_NOT_FINITE
+    for v in b_flat:
+        if not np.isfinite(v):
+            return MODEL_NOT_FINITE
+    if not discretize(A, B, ws[F_DT], iws[K_METHOD], F, G):
+        return DISC_FAILED
+    # predict
+    xp = np.empty(n)
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += F[i, j] * x[j]
+        if iws[K_HAS_U] != 0:
+            for j in range(m):
+                s += G[i, j] * u[j]
+        xp[i] = s
+    FP = np.empty((n, n))
+    Pp = np.empty((n, n))
+    matmul(F, P, FP)
+    matmul_nt(FP, F, Pp)
+    for i in range(n):
+        for j in range(n):
+            Pp[i, j] += Qd[i, j]
+    symmetrize(Pp)
+    # update at the prediction
+    call_model(iws[K_ADDR_C], xp, xp, par, h_flat)
+    for v in h_flat:
+        if not np.isfinite(v):
+            return MODEL_NOT_FINITE
+    HP = np.empty((p, n))
+    S = np.empty((p, p))
+    matmul(H, Pp, HP)
+    matmul_nt(HP, H, S)
+    for i in range(p):
+        for j in range(p):
+            S[i, j] += Rv[i, j]
+    symmetrize(S)
+    Lt = HP.copy()                      # S L' = H P  ->  L' = S^-1 H P
+    if not solve_spd(S, Lt, np.empty((p, p))):
+        return NOT_PD
+    for i in range(n):
+        for j in range(p):
+            L[i, j] = Lt[j, i]
+    innov = np.empty(p)
+    for i in range(p):
+        s = y[i]
+        for j in range(n):
+            s -= H[i, j] * xp[j]
+        innov[i] = s
+    for i in range(n):
+        s = xp[i]
+        for j in range(p):
+            s += L[i, j] * innov[j]
+        x[i] = s
+    IKH = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            s = 1.0 if i == j else 0.0
+            for q in range(p):
+                s -= L[i, q] * H[q, j]
+            IKH[i, j] = s
+    T = np.empty((n, n))
+    matmul(IKH, Pp, T)
+    matmul_nt(T, IKH, P)
+    LR = np.empty((n, p))
+    matmul(L, Rv, LR)
+    LRL = np.empty((n, n))
+    matmul_nt(LR, L, LRL)
+    for i in range(n):
+        for j in range(n):
+            P[i, j] += LRL[i, j]
+    symmetrize(P)
+    return 0

@@ -1,0 +1,60 @@
+"""Calls from compiled kernels into generated model functions through their addresses.
+
+Every generated function (see :mod:`sdrekit.model.numba_codegen`) is a C callable
+``void f(double *x, double *u, double *p, double *out)``. Kernels receive its address as an
+integer, so one compiled kernel serves every model: a new model compiles only its own small
+functions, never the Riccati solvers again.
+"""
+
+from __future__ import annotations
+
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+
+@intrinsic
+def call_model(typingctx, address, x, u, p, out):
+    """``f(x, u, p, out)`` for the generated function at ``address`` (int64); the arrays must be
+    C-contiguous float64."""
+    for arr in (x, u, p, out):
+        if not (isinstance(arr, types.Array) and arr.dtype == types.float64
+                and arr.layout == "C"):
+            return None
+    if not isinstance(address, types.Integer):
+        return None
+    sig = types.void(address, x, u, p, out)
+
+    def codegen(context, builder, signature, args):
+        dptr = ir.DoubleType().as_pointer()
+        fnty = ir.FunctionType(ir.VoidType(), [dptr] * 4)
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        data = [context.make_array(ty)(context, builder, val).data
+                for ty, val in zip(signature.args[1:], args[1:], strict=True)]
+        builder.call(fn, data)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def call_solver(typingctx, address, ws, iws):
+    """``int64 f(double *ws, int64 *iws)`` for the compiled solver at ``address`` (int64), on
+    C-contiguous float64 / int64 workspace arrays (see :mod:`sdrekit._jit.core`)."""
+    if not (isinstance(ws, types.Array) and ws.dtype == types.float64 and ws.layout == "C"):
+        return None
+    if not (isinstance(iws, types.Array) and iws.dtype == types.int64 and iws.layout == "C"):
+        return None
+    if not isinstance(address, types.Integer):
+        return None
+    sig = types.int64(address, ws, iws)
+
+    def codegen(context, builder, signature, args):
+        i64 = ir.IntType(64)
+        fnty = ir.FunctionType(i64, [ir.DoubleType().as_pointer(), i64.as_pointer()])
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        data = [context.make_array(ty)(context, builder, val).data
+                for ty, val in zip(signature.args[1:], args[1:], strict=True)]
+        return builder.call(fn, data)
+
+    return sig, codegen
