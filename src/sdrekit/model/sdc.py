@@ -82,6 +82,7 @@ class SDC:
             self.verification["C"] = verify_identity(self.C_expr * x, system.h,
                                                      lhs_label="C(x) x", rhs_label="h(x)", **check)
 
+        self._numba = None
         label = f"{system.name}:{self.name}"
         self._A = CompiledMatrix(self.A_expr, system.states, system.parameters, name=f"{label} A")
         self._B = CompiledMatrix(self.B_expr, system.states, system.parameters, name=f"{label} B")
@@ -138,6 +139,27 @@ class SDC:
         """``A(x) x + B(x) u``, equal to the system's ``f(x) + g(x) u``."""
         x = np.asarray(x, dtype=float)
         return self.A(x, params) @ x + self.B(x, params) @ np.atleast_1d(u)
+
+    def compiled(self, backend: str = "numba"):
+        """This SDC with compiled numerics.
+
+        Parameters
+        ----------
+        backend : {"numba", "numpy"}
+            ``"numba"``: a :class:`~sdrekit.model.compiled.CompiledSDC`, generated from the
+            expressions once and cached on disk (the first call imports numba); controllers,
+            filters and the fixed-step simulator run their compiled fast path on it.
+            ``"numpy"``: the SDC itself (its lambdified NumPy functions).
+        """
+        if backend == "numpy":
+            return self
+        if backend != "numba":
+            raise ValueError(f"backend must be 'numba' or 'numpy', got {backend!r}")
+        if self._numba is None:
+            from .compiled import CompiledSDC
+
+            self._numba = CompiledSDC(self)
+        return self._numba
 
     def __repr__(self) -> str:
         return f"SDC({self.system.name!r}, name={self.name!r}, A={self.A_expr.tolist()})"

@@ -1,9 +1,13 @@
-"""Riccati solvers: CARE and DARE (SciPy's Schur method, validated), the fixed-point DARE
-recursion of thesis (4.7), and LQR design."""
+"""Riccati solvers: CARE and DARE (SciPy's Schur method, validated), warm-started Newton
+(Kleinman / Hewer, compiled), batched solves over stacks, the fixed-point DARE recursion of
+thesis (4.7), and LQR design."""
 
 from ._checks import residual
+from .batch import care_batch, dare_batch
 from .design import dlqr, lqr
 from .fixed_point import FixedPointInfo, dare_fixed_point
+from .newton import NewtonInfo, care_newton, dare_newton
 from .schur import care, dare
 
-__all__ = ["care", "dare", "dare_fixed_point", "FixedPointInfo", "lqr", "dlqr", "residual"]
+__all__ = ["care", "dare", "care_newton", "dare_newton", "NewtonInfo", "care_batch",
+           "dare_batch", "dare_fixed_point", "FixedPointInfo", "lqr", "dlqr", "residual"]

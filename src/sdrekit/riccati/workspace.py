@@ -1,0 +1,112 @@
+"""The flat workspace of the compiled Riccati / SDRE step (:mod:`sdrekit._jit.layout`).
+
+One :class:`RiccatiWorkspace` per controller (or per solver call) holds every matrix the step
+reads and writes, including the warm start ``X``, as NumPy views into two flat arrays, so that a
+step is a single compiled call with two array arguments. Creating one imports numba.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["RiccatiWorkspace"]
+
+_METHODS = {"euler": 1, "zoh": 2}
+
+
+class RiccatiWorkspace:
+    """Arrays and settings of the compiled step for ``n`` states and ``m`` inputs.
+
+    Parameters
+    ----------
+    n, m : int
+    n_params : int
+        Length of the model's parameter vector ``p``.
+    dt : float, optional
+        Sample time: the step discretizes ``(A, B)`` (``discretization``) and solves the DARE.
+        Without it, the CARE.
+    discretization : {"zoh", "euler"}
+    addresses : (int, int), optional
+        Addresses of the generated ``A(x)`` and ``B(x)``; without them the step uses the ``A``
+        and ``B`` stored in the workspace.
+    rtol : float
+        Relative residual at which the Newton / Hewer iteration stops.
+    maxiter : int
+        Iterations allowed per solve (warm and direct attempts each).
+    saturation : (low, high) arrays of shape (m,), optional
+
+    Attributes
+    ----------
+    A, B, Ad, Bd, Q, R, X, K, u, p : ndarray views
+        Inputs and outputs of the step; ``X`` holds the warm start between steps.
+    """
+
+    def __init__(self, n: int, m: int, *, n_params: int = 0, dt: float | None = None,
+                 discretization: str = "zoh", addresses=None, rtol: float = 1e-13,
+                 maxiter: int = 50, saturation=None):
+        from .._jit import layout as k
+        from .._jit.core import riccati
+        from .._jit.sdre import sdre_step
+
+        if discretization not in _METHODS:
+            raise ValueError(f"discretization must be 'zoh' or 'euler', got {discretization!r}")
+        shapes = k.block_shapes(n, m, n_params)
+        iws = np.zeros(k.I_SIZE, dtype=np.int64)
+        offset = k.F_HEADER
+        for slot, name in enumerate(k.BLOCKS):
+            iws[k.I_OFF + slot] = offset
+            offset += max(1, math.prod(shapes[name]))
+        ws = np.zeros(offset)
+        iws[k.I_WS_SIZE] = offset
+        iws[k.I_ADDR_SOLVER] = riccati.address
+        for slot, name in enumerate(k.BLOCKS):
+            o = int(iws[k.I_OFF + slot])
+            size = math.prod(shapes[name])
+            setattr(self, name, ws[o:o + size].reshape(shapes[name]))
+        iws[k.I_N], iws[k.I_M], iws[k.I_NP] = n, m, n_params
+        iws[k.I_DISCRETE] = dt is not None
+        iws[k.I_METHOD] = _METHODS[discretization]
+        iws[k.I_MAXITER] = maxiter
+        if addresses is not None:
+            iws[k.I_EVAL] = 1
+            iws[k.I_ADDR_A], iws[k.I_ADDR_B] = addresses
+        if saturation is not None:
+            iws[k.I_SATURATE] = 1
+            self.lo[:], self.hi[:] = saturation
+        ws[k.F_DT] = 0.0 if dt is None else dt
+        ws[k.F_RTOL] = rtol
+        self.n, self.m, self.discrete = n, m, dt is not None
+        self.ws, self.iws = ws, iws
+        self._k = k
+        self.kernel = sdre_step
+        """The compiled step, ``kernel(x, ws, iws) -> status``."""
+
+    def step(self, x: np.ndarray) -> int:
+        """Run the compiled step at ``x`` (C-contiguous float64 of shape (n,)); the status."""
+        return self.kernel(x, self.ws, self.iws)
+
+    @property
+    def warm(self) -> bool:
+        """Whether ``X`` holds a warm start for the next step."""
+        return bool(self.iws[self._k.I_WARM])
+
+    @warm.setter
+    def warm(self, value: bool) -> None:
+        self.iws[self._k.I_WARM] = bool(value)
+
+    @property
+    def iterations(self) -> int:
+        """Lyapunov / Stein solves in the last step."""
+        return int(self.iws[self._k.I_ITER])
+
+    @property
+    def residual(self) -> float:
+        """Relative Riccati residual of the last accepted solution."""
+        return float(self.ws[self._k.F_RESIDUAL])
+
+    @property
+    def saturated(self) -> bool:
+        """Whether the last input was clipped."""
+        return bool(self.iws[self._k.I_SATURATED])
