@@ -77,14 +77,17 @@ class Controller(ABC):
     def __call__(self, x) -> np.ndarray:
         """The input ``u`` (m,) at state ``x`` (n,), saturated when a bound is set."""
         x = as_vector("x", x, self.n)
-        u, info = self._control(x)
+        u, self.last = self._saturate(*self._control(x))
+        return u
+
+    def _saturate(self, u, info: StepInfo) -> tuple[np.ndarray, StepInfo]:
+        """Clip ``u`` to the saturation bounds, flagging it in the step information."""
         if self.saturation is not None:
             clipped = np.clip(u, *self.saturation)
             if np.any(clipped != u):
                 info = StepInfo(info.status, info.K, info.path, info.message, True)
             u = clipped
-        self.last = info
-        return u
+        return u, info
 
     @abstractmethod
     def _control(self, x) -> tuple[np.ndarray, StepInfo]:

@@ -117,9 +117,13 @@ class SDCKalmanFilter:
     """The SDC Kalman filter: ``A(x)``, ``B(x)``, ``C(x)`` evaluated at the current estimate and
     discretized with ``dt`` at every step (thesis ch. 5; ``"euler"``: ``Ad = I + dt A``).
 
+    On a compiled model (``sdc.compiled()``) with a constant ``Qd`` each step is one compiled
+    call (:mod:`sdrekit._jit.kalman`); a step it declines (a singular innovation covariance) is
+    redone here, which raises the same error as the Python path.
+
     Parameters
     ----------
-    sdc : SDC with ``C``
+    sdc : SDC (or CompiledSDC) with ``C``
     dt : float
         Sample time.
     Qd : array, callable ``x -> array`` or :class:`~sdrekit.InverseGramian`
@@ -128,25 +132,86 @@ class SDCKalmanFilter:
         Measurement noise (0 allowed, see :func:`update`).
     x0, P0 : initial estimate and covariance.
     discretization : {"euler", "zoh"}
+
+    Attributes
+    ----------
+    x, P, L : the estimate, its covariance and the last Kalman gain (copies).
+    fused : bool
+        Whether steps run compiled.
     """
 
     def __init__(self, sdc, dt: float, Qd, Rv, x0, P0, *, discretization: str = "euler",
                  params=None):
         if not dt > 0:
             raise ValueError(f"dt must be positive, got {dt}")
+        if discretization not in ("euler", "zoh"):
+            raise ValueError(f"discretization must be 'euler' or 'zoh', got {discretization!r}")
         self.sdc, self.dt, self.discretization, self.params = sdc, dt, discretization, params
         n = sdc.n
         self.Qd = Weight("Qd", Qd, n, definite="semi")
         self.Rv = as_symmetric("Rv", Rv, sdc.p, definite="semi")
         self._x0 = as_vector("x0", x0, n)
         self._P0 = as_symmetric("P0", P0, n, definite="semi")
+        self._fused = None
+        if (getattr(sdc, "backend", None) == "numba" and self.Qd.constant is not None
+                and "C" in sdc.addresses):
+            from ._fused import FusedKalmanStep
+
+            self._fused = FusedKalmanStep(sdc, dt, discretization, params, self.Qd.constant,
+                                          self.Rv)
+        self._L = None
         self.reset()
+
+    @property
+    def fused(self) -> bool:
+        return self._fused is not None
+
+    @property
+    def x(self) -> np.ndarray:
+        return self._x.copy()
+
+    @x.setter
+    def x(self, value) -> None:
+        if self._fused is None:
+            self._x = np.asarray(value, dtype=float)
+        else:
+            self._fused.x[:] = value
+            self._x = self._fused.x
+
+    @property
+    def P(self) -> np.ndarray:
+        return self._P.copy()
+
+    @P.setter
+    def P(self, value) -> None:
+        if self._fused is None:
+            self._P = np.asarray(value, dtype=float)
+        else:
+            self._fused.P[:] = value
+            self._P = self._fused.P
+
+    @property
+    def L(self):
+        return None if self._L is None else self._L.copy()
+
+    @L.setter
+    def L(self, value) -> None:
+        if self._fused is None:
+            self._L = value
+        else:
+            self._fused.L[:] = value
+            self._L = self._fused.L
 
     def reset(self) -> None:
         self.x, self.P = self._x0.copy(), self._P0.copy()
+        self._L = None
 
     def step(self, y, u=None) -> np.ndarray:
         """One predict + update at the current estimate; returns the new estimate."""
+        fused = self._fused
+        if fused is not None and fused(y, u) == 0:
+            self._L = fused.L
+            return fused.x.copy()
         x = self.x
         A = self.sdc.A(x, self.params)
         B = self.sdc.B(x, self.params)
