@@ -7,6 +7,7 @@ from scipy.integrate import solve_ivp
 
 from .._validation import as_vector
 from ..exceptions import RiccatiError
+from .fixed_step import make_stepper
 from .trajectory import Trajectory, _info_or_default
 
 __all__ = ["simulate"]
@@ -21,7 +22,8 @@ def _names(model):
 
 def simulate(model, controller, x0, t_final: float, *, dt: float | None = None,
              n_points: int = 501, rtol: float = 1e-8, atol: float = 1e-10,
-             method: str = "RK45", divergence_bound: float = 1e6, params=None,
+             method: str = "RK45", integrator: str = "solve_ivp", substeps: int = 1,
+             divergence_bound: float = 1e6, params=None,
              sensor=None, observer=None, actuator=None, progress: bool = False,
              label: str = "") -> Trajectory:
     """Simulate ``xdot = f(x) + g(x) u`` under ``u = controller(x)``.
@@ -40,6 +42,14 @@ def simulate(model, controller, x0, t_final: float, *, dt: float | None = None,
         continuous: the controller is evaluated at every right-hand-side call of the integrator
         and the trajectory is reported at ``n_points`` equally spaced times.
     rtol, atol, method : integrator settings of :func:`scipy.integrate.solve_ivp`.
+    integrator : {"solve_ivp", "rk4"}
+        How the plant advances over a sample of a sampled-data loop (``dt`` required for
+        ``"rk4"``): adaptive ``solve_ivp``, or classic RK4 at the fixed step ``dt / substeps``,
+        compiled on the System's ``f + g u`` when the model is an SDC (it is compiled with
+        numba, see :meth:`~sdrekit.SDC.compiled`) -- for long runs and Monte Carlo, where
+        Python overhead would dominate. Costs are integrated with the same scheme.
+    substeps : int
+        RK4 steps per sample.
     divergence_bound : float
         Stop, with ``status="diverged"``, when ``max |x|`` exceeds this bound times
         ``max(1, max |x0|)``.
@@ -69,10 +79,16 @@ def simulate(model, controller, x0, t_final: float, *, dt: float | None = None,
     if dt is None:
         if sensor is not None or observer is not None or actuator is not None:
             raise ValueError("sensor, observer and actuator need a sampled-data loop: pass dt")
+        if integrator != "solve_ivp":
+            raise ValueError(f"integrator={integrator!r} is for sampled-data loops: pass dt")
         return _continuous(model, controller, x0, t_final, n_points, rtol, atol, method, limit,
                            params, states, inputs, label)
-    return _sampled(model, controller, x0, t_final, dt, rtol, atol, method, limit, params,
-                    states, inputs, progress, label, sensor, observer, actuator)
+    if not dt > 0:
+        raise ValueError(f"dt must be positive, got {dt}")
+    stepper = make_stepper(integrator, model, x0.size, controller.m, dt, params, limit,
+                           rtol=rtol, atol=atol, method=method, substeps=substeps)
+    return _sampled(stepper, controller, x0, t_final, dt, limit, states, inputs, progress,
+                    label, sensor, observer, actuator)
 
 
 def _control_at(controller, x, t):
@@ -127,21 +143,18 @@ def _continuous(model, controller, x0, t_final, n_points, rtol, atol, method, li
                       status, message, states, inputs, label, moments)
 
 
-def _sampled(model, controller, x0, t_final, dt, rtol, atol, method, limit, params, states,
-             inputs, progress, label, sensor, observer, actuator):
-    if not dt > 0:
-        raise ValueError(f"dt must be positive, got {dt}")
+def _sampled(stepper, controller, x0, t_final, dt, limit, states, inputs, progress, label,
+             sensor, observer, actuator):
     steps = round(t_final / dt)
     if steps < 1:
         raise ValueError(f"t_final {t_final} is shorter than one sample dt = {dt}")
     if observer is not None and sensor is None:
         raise ValueError("an observer needs a sensor: pass sensor=lambda t, x: y")
-    n, m = x0.size, controller.m
+    m = controller.m
     ts, xs, us, infos, ys, estimates = [], [], [], [], [], []
     status, message = "ok", ""
     bar = _progress(steps, progress, label or "simulating")
     x, u = x0, np.zeros(m)
-    Mx, Mu = np.zeros((n, n)), np.zeros((m, m))
     if observer is not None:
         observer.reset()
     for k in range(steps + 1):
@@ -161,14 +174,10 @@ def _sampled(model, controller, x0, t_final, dt, rtol, atol, method, limit, para
             estimates.append(np.array(x_ctrl, dtype=float))
         if k == steps:
             break
-        rhs = _augmented(model, n, params, lambda t, z, u=u: u)
-        sol = solve_ivp(rhs, (t, t + dt), np.concatenate([x, np.zeros(n * n + m * m)]),
-                        method=method, rtol=rtol, atol=atol)
-        x, (dMx, dMu) = _split(sol.y[:, -1], n, m)
-        Mx, Mu = Mx + dMx, Mu + dMu
+        x, diverged = stepper.advance(x, u, t)
         if bar is not None:
             bar.update(1)
-        if not np.all(np.isfinite(x)) or np.max(np.abs(x)) > limit:
+        if diverged:
             status, message = "diverged", f"|x| exceeded {limit:.3g} at t = {t + dt:.4g} s"
             ts.append(t + dt)
             xs.append(x)
@@ -184,7 +193,7 @@ def _sampled(model, controller, x0, t_final, dt, rtol, atol, method, limit, para
         extras["estimates"] = np.array(estimates)
     return Trajectory(np.array(ts), np.array(xs), np.array(us).reshape(len(us), -1),
                       tuple(infos), True, status, message, states, inputs, label,
-                      (0.5 * (Mx + Mx.T), 0.5 * (Mu + Mu.T)), extras)
+                      stepper.moments(), extras)
 
 
 class _Bar:
