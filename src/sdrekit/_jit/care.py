@@ -2,11 +2,11 @@
 
 ``care_solve`` tries Newton-Kleinman from a warm start (the previous solution), and when that is
 not possible or fails, a direct solve by the matrix sign function of the Hamiltonian polished by
-Newton steps. Every result it accepts has a relative residual below ``rtol`` (or, where rounding
-stops the iteration first, below ``ACCEPT``) and a certificate that ``A - G X`` is Hurwitz:
-Cholesky factors of ``X`` and of ``S = -(Ac'X + X Ac)`` prove it by Lyapunov's theorem. When
-``Q`` is only semidefinite, ``S`` may be singular; the certificate is then a positive definite
-solution ``Y`` of ``Ac'Y + Y Ac = -I``.
+Newton steps. Every result it accepts has a relative residual below ``rtol`` (or, once the
+Newton correction is at rounding level, below ``ACCEPT``) and a certificate that ``A - G X`` is
+Hurwitz: Cholesky factors of ``X`` and of ``S = -(Ac'X + X Ac)`` prove it by Lyapunov's
+theorem. When ``Q`` is only semidefinite, ``S`` may be singular; the certificate is then a
+positive definite solution ``Y`` of ``Ac'Y + Y Ac = -I``.
 
 Status codes (negative: nothing accepted, the caller falls back to the Schur method):
   0 warm Newton, 1 direct (sign + Newton), -1 warm gain not stabilizing, -2 no convergence,
@@ -40,7 +40,9 @@ OK_WARM, OK_DIRECT = 0, 1
 NOT_STABILIZING, NO_CONVERGENCE, SINGULAR, NO_CERTIFICATE, R_NOT_PD, DIRECT_FAILED = (
     -1, -2, -3, -4, -5, -6)
 ACCEPT = 1e-11
-"""Largest relative residual accepted when rounding stalls the iteration above ``rtol``."""
+"""Largest relative residual accepted once the iteration has reached rounding level."""
+STEP = 1e-8
+"""A relative Newton correction below this leaves an iterate exact to rounding."""
 
 
 @kernel
@@ -97,10 +99,12 @@ def _certified(A, X, AtX, GX, XGX, L, M, piv, b):
 def newton_kleinman(A, G, Q, X, maxiter, rtol, out):
     """Newton-Kleinman iterations from ``X`` (overwritten with the last iterate).
 
-    ``out[0]`` receives the number of Lyapunov solves and ``out[1]`` the relative residual.
-    A non-stabilizing start is detected at the first step when ``Q + X G X > 0``: the Lyapunov
-    solution is then positive definite iff ``A - G X`` is Hurwitz.
-    Returns 0 or a negative status of the module docstring.
+    Stops when the relative residual is below ``rtol``, or when the last correction was below
+    ``STEP`` relative (quadratic convergence: the new iterate is then exact to rounding) with a
+    residual below ``ACCEPT``. ``out[0]`` receives the number of Lyapunov solves and ``out[1]``
+    the relative residual. A non-stabilizing start is detected at the first step when
+    ``Q + X G X > 0``: the Lyapunov solution is then positive definite iff ``A - G X`` is
+    Hurwitz. Returns 0 or a negative status of the module docstring.
     """
     n = A.shape[0]
     AtX = np.empty((n, n))
@@ -112,11 +116,9 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out):
     L = np.empty((n, n))
     M, piv, b = workspace(n)
     res = _residual(A, G, Q, X, AtX, GX, XGX)
-    prev = np.inf
+    step = np.inf
     it = 0
-    while res > rtol:
-        if it > 0 and res <= ACCEPT and res > 0.25 * prev:
-            break  # rounding floor reached above rtol: quadratic convergence has stopped
+    while res > rtol and not (step <= STEP and res <= ACCEPT):
         if it >= maxiter or not np.isfinite(res):
             out[0], out[1] = it, res
             return NO_CONVERGENCE
@@ -138,7 +140,7 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out):
             if cholesky(W, L) and not cholesky(X, L):
                 out[0], out[1] = it, res
                 return NOT_STABILIZING
-        prev = res
+        step = fro(Nk) / max(fro(X), 1e-300)
         res = _residual(A, G, Q, X, AtX, GX, XGX)
     out[0], out[1] = it, res
     if not np.isfinite(res):

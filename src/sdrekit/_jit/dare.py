@@ -20,6 +20,7 @@ from .care import (
     NOT_STABILIZING,
     R_NOT_PD,
     SINGULAR,
+    STEP,
     input_weight,
 )
 from .linalg import (
@@ -107,8 +108,9 @@ def _certified(Ac, X, L, M, piv, b):
 def hewer(A, B, Q, R, X, K, maxiter, rtol, out):
     """Hewer's iterations from ``X`` (overwritten); ``K`` receives the gain of the last ``X``.
 
-    ``out[0]``: Stein solves done, ``out[1]``: relative residual. A starting gain that is not
-    stabilizing is detected at the first step when ``Q + K'RK > 0``.
+    Correction form: ``Ac' N Ac - N = -Res(X)``, ``X <- X + N`` (with the optimal gain of ``X``
+    the DARE residual equals ``Ac'X Ac - X + Q + K'RK``). Stopping rule, ``out`` and the
+    first-step stabilization test as :func:`~sdrekit._jit.care.newton_kleinman`.
     Returns 0 or a negative status.
     """
     n, m = B.shape
@@ -119,36 +121,41 @@ def hewer(A, B, Q, R, X, K, maxiter, rtol, out):
     Lm = np.empty((m, m))
     Ac = np.empty((n, n))
     W = np.empty((n, n))
+    Nk = np.empty((n, n))
     RK = np.empty((m, n))
     L = np.empty((n, n))
     M, piv, b = workspace(n)
     it = 0
-    prev = np.inf
+    step = np.inf
     while True:
         if not _gain(A, B, R, X, K, AtXA, quad, XB, S, Lm):
             out[0], out[1] = it, np.inf
             return R_NOT_PD
         res = _residual(Q, X, AtXA, quad)
-        if res <= rtol or (it > 0 and res <= ACCEPT and res > 0.25 * prev):
+        if res <= rtol or (step <= STEP and res <= ACCEPT):
             break
-        prev = res
         if it >= maxiter or not np.isfinite(res):
             out[0], out[1] = it, res
             return NO_CONVERGENCE
         _closed_loop(A, B, K, Ac)
-        matmul(R, K, RK)
-        matmul_tn(K, RK, W)
         for i in range(n):
             for j in range(n):
-                W[i, j] += Q[i, j]
+                W[i, j] = AtXA[i, j] - X[i, j] - quad[i, j] + Q[i, j]
         symmetrize(W)
-        if not stein(Ac, W, X, M, piv, b):
+        if not stein(Ac, W, Nk, M, piv, b):
             out[0], out[1] = it, res
             return SINGULAR
+        add(X, Nk, 1.0)
         it += 1
-        if it == 1 and cholesky(W, L) and not cholesky(X, L):
-            out[0], out[1] = it, res
-            return NOT_STABILIZING
+        if it == 1:
+            matmul(R, K, RK)
+            matmul_tn(K, RK, W)
+            add(W, Q, 1.0)
+            symmetrize(W)
+            if cholesky(W, L) and not cholesky(X, L):
+                out[0], out[1] = it, res
+                return NOT_STABILIZING
+        step = fro(Nk) / max(fro(X), 1e-300)
     out[0], out[1] = it, res
     _closed_loop(A, B, K, Ac)
     if not _certified(Ac, X, L, M, piv, b):

@@ -1,0 +1,114 @@
+"""The fused (compiled) SDRE step equals SDRE(solver="schur") and keeps its warm start visibly."""
+
+import numpy as np
+import pytest
+
+import sdrekit as sk
+from sdrekit.bench.models import cartpole, pendulum_chain
+
+Q4, R4 = np.diag([1e3, 1.0, 5e3, 1e2]), 1.0  # Appendix A weights (4-state part)
+
+
+@pytest.fixture(scope="module")
+def cart():
+    sdc = cartpole()
+    return sdc, sdc.compiled()
+
+
+@pytest.mark.parametrize("dt, disc", [(None, "zoh"), (0.02, "zoh"), (0.02, "euler")],
+                         ids=["care", "dare-zoh", "dare-euler"])
+def test_fused_equals_schur_along_a_closed_loop_trajectory(cart, dt, disc):
+    sdc, fast = cart
+    ctrl = sk.SDRE(fast, Q4, R4, dt=dt, discretization=disc, saturation=12.0)
+    assert ctrl.mode == "fused"
+    ref = sk.SDRE(sdc, Q4, R4, dt=dt, discretization=disc, solver="schur", saturation=12.0)
+    traj = sk.simulate(fast, ctrl, [0.0, 0.0, np.deg2rad(6), 0.0], 2.0, dt=0.02,
+                       integrator="rk4")
+    assert traj.status == "ok" and abs(traj.x[-1, 2]) < 0.05
+    paths = [info.path for info in traj.info]
+    assert paths[0] in ("sign", "sda") and set(paths[1:]) == {"hewer" if dt else "newton"}
+    for x, u, info in zip(traj.x, traj.u, traj.info, strict=True):
+        np.testing.assert_allclose(u, ref(x), rtol=1e-9, atol=1e-9)
+        K, _, _ = ref.gain(x)
+        np.testing.assert_allclose(info.K, K, rtol=1e-9, atol=1e-12)
+    assert traj.saturated.any()  # 12 V is reached from 6 degrees
+
+
+def test_warm_start_is_kept_reset_and_seedable(cart):
+    _, fast = cart
+    ctrl = sk.SDRE(fast, Q4, R4)
+    assert ctrl.warm is None
+    x = np.array([0.1, 0.0, 0.2, 0.0])
+    ctrl(x)
+    assert ctrl.last.path == "sign"
+    _, S, _ = ctrl.gain(x)
+    np.testing.assert_allclose(ctrl.warm, S)
+    ctrl(x + 1e-3)
+    assert ctrl.last.path == "newton"
+    ctrl.reset()
+    assert ctrl.warm is None and ctrl.failures == 0
+    ctrl(x)
+    assert ctrl.last.path == "sign"
+    # seeding, e.g. with an LQR solution when a switching controller leaves its linear zone
+    lqr = sk.LQR(fast.A(np.zeros(4)), fast.B(np.zeros(4)), Q4, R4)
+    ctrl.reset()
+    ctrl.warm = lqr.S
+    ctrl(np.array([0.0, 0.0, 0.05, 0.0]))
+    assert ctrl.last.path == "newton"
+    with pytest.raises(ValueError, match=r"warm start must be \(4, 4\)"):
+        ctrl.warm = np.eye(3)
+
+
+def test_a_jump_the_warm_gain_cannot_follow(erdem_case):
+    # A3 at (0.1, 0.1) and then at (0, 4): B = [0, x1] vanishes, the warm gain is useless
+    fast = erdem_case["A3"].compiled()
+    ctrl = sk.SDRE(fast, 2 * np.eye(2), 0.5)
+    ref = sk.SDRE(erdem_case["A3"], 2 * np.eye(2), 0.5, solver="schur")
+    ctrl([1.0, 0.1])
+    ctrl.warm = 1e-3 * np.eye(2)  # a warm start whose gain does not stabilize at the next state
+    x = np.array([3.0, 2.0])     # A3(x) has the unstable eigenvalue -1 + x1^2 > 0
+    np.testing.assert_allclose(ctrl(x), ref(x), rtol=1e-10)
+    assert ctrl.last.path == "sign"
+
+
+def test_failure_policies_in_the_fused_path(erdem_case):
+    A1 = erdem_case["A1"].compiled()
+    with pytest.raises(sk.RiccatiError, match=r"SDRE at x = \[1. 1.\]: .*not stabilizable"):
+        sk.SDRE(A1, np.eye(2), 1.0)([1.0, 1.0])
+    hold = sk.SDRE(A1, np.eye(2), 1.0, on_failure="hold")
+    K_good, _, _ = hold.gain([1.0, 0.5])
+    u = hold([1.0, 2.0])
+    assert hold.last.status == "held" and hold.failures == 1
+    np.testing.assert_allclose(u, -K_good @ [1.0, 2.0])
+    zero = sk.SDRE(A1, np.eye(2), 1.0, on_failure="zero")
+    np.testing.assert_array_equal(zero([1.0, 1.0]), [0.0])
+    assert zero.last.status == "zero" and "compiled" not in zero.last.message
+    with pytest.raises(ValueError, match="x must be finite"):
+        zero([np.nan, 1.0])
+    with pytest.raises(ValueError, match=r"x must have shape \(2,\)"):
+        zero([1.0, 2.0, 3.0])
+
+
+def test_modes(erdem_case):
+    A2 = erdem_case["A2"]
+    assert sk.SDRE(A2, np.eye(2), 1.0).mode == "schur"  # not compiled: unchanged behaviour
+    assert sk.SDRE(A2, np.eye(2), 1.0, solver="newton").mode == "newton"
+    state_q = sk.SDRE(A2.compiled(), lambda x: np.diag(1 + x**2), 1.0)
+    assert state_q.mode == "newton" and state_q.fused is None
+    ref = sk.SDRE(A2, lambda x: np.diag(1 + x**2), 1.0, solver="schur")
+    for x in ([2.0, 2.0], [2.1, 1.9], [-1.0, 0.5]):
+        np.testing.assert_allclose(state_q(x), ref(x), rtol=1e-10)
+    assert state_q.last.path == "newton"
+    with pytest.raises(ValueError, match="solver must be one of"):
+        sk.SDRE(A2, np.eye(2), 1.0, solver="kleinman")
+
+
+def test_twelve_states():
+    sdc = pendulum_chain()
+    fast = sk.SDRE(sdc.compiled(), np.eye(12), np.eye(3))
+    ref = sk.SDRE(sdc, np.eye(12), np.eye(3), solver="schur")
+    assert fast.mode == "fused"
+    x = np.zeros(12)
+    for k in range(4):
+        x[:6] = 0.1 * (k + 1) * np.cos(np.arange(6))
+        np.testing.assert_allclose(fast(x), ref(x), rtol=1e-9, atol=1e-12)
