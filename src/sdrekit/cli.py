@@ -61,3 +61,29 @@ def _run_all(names, out, fast) -> None:
                       f"{report.out_dir / 'report.md'}")
     if failed:
         console.print(f"[yellow]{failed} thesis values differ beyond tolerance (see the reports)")
+
+
+@app.command()
+def bench(
+    quick: bool = typer.Option(False, "--quick", help="Small sizes (a smoke test, not figures)."),
+    cold: bool = typer.Option(True, "--cold/--no-cold", help="Measure the cold start too."),
+    json_out: Path = typer.Option(None, "--json", help="Also write the results as JSON."),
+) -> None:
+    """Time the compiled fast path against SciPy and python-control, all in this process."""
+    from threadpoolctl import threadpool_limits
+
+    from .bench import render, run_bench
+    from .bench.suite import load_average, timestamp
+
+    console.print(f"sdrekit bench, {timestamp()}, load average {load_average()}")
+    with threadpool_limits(limits=1):  # small matrices: threaded BLAS only adds contention
+        with console.status("benchmarking ...") as status:
+            result = run_bench(quick=quick, cold=cold,
+                               progress=lambda msg: status.update(f"benchmarking: {msg}"))
+    for table in render(result):
+        console.print(table)
+    for note in result.notes:
+        console.print(note)
+    if json_out is not None:
+        json_out.write_text(result.to_json())
+        console.print(f"written {json_out}")

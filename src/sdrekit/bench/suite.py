@@ -1,0 +1,328 @@
+"""The benchmark suite behind ``sdrekit bench``: per-step times, batch throughput, a long
+simulation and the cold start, each beside its baseline, all measured in one process.
+
+Machines running these are often shared: absolute figures move with the load, ratios against
+the baselines of the same run much less.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import LQR, SDRE, simulate
+from ..estimation import SDCKalmanFilter
+from ..riccati import care_batch
+from .baselines import control_available, control_step, lambdify_step
+from .models import cartpole, pendulum_chain
+from .timing import Timing, time_block, time_calls
+
+__all__ = ["Row", "Target", "BenchResult", "run_bench", "CARTPOLE_Q"]
+
+CARTPOLE_Q = np.diag([1e3, 1.0, 5e3, 1e2])
+"""Appendix A's state weights (the four mechanical states); R = 1."""
+
+
+@dataclass(frozen=True)
+class Row:
+    """One measurement: per-call ``timing`` (us) or a ``value`` in ``unit``; ``ratio`` is the
+    baseline's time (or this row's throughput) over this row's, when there is a baseline."""
+
+    group: str
+    name: str
+    n: int
+    timing: Timing | None = None
+    value: float | None = None
+    unit: str = "us"
+    ratio: float | None = None
+    baseline: str = ""
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Target:
+    """A done-means figure: what was measured against what was asked."""
+
+    name: str
+    measured: float
+    limit: float
+    unit: str
+    met: bool
+
+
+@dataclass
+class BenchResult:
+    rows: list = field(default_factory=list)
+    targets: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+    def add(self, *rows):
+        self.rows.extend(rows)
+        return rows[0] if len(rows) == 1 else rows
+
+    def find(self, group, name) -> Row:
+        return next(r for r in self.rows if r.group == group and r.name == name)
+
+    def to_json(self) -> str:
+        def enc(o):
+            if isinstance(o, (Row, Target, Timing)):
+                return o.__dict__
+            raise TypeError(type(o))
+
+        return json.dumps({"rows": self.rows, "targets": self.targets, "notes": self.notes},
+                          default=enc, indent=1)
+
+
+def _closed_loop_states(fast, Q, R, x0, seconds, dt):
+    ctrl = SDRE(fast, Q, R, saturation=12.0)
+    traj = simulate(fast, ctrl, x0, seconds, dt=dt, integrator="rk4")
+    return [np.ascontiguousarray(x) for x in traj.x], traj
+
+
+def _ratio(base: Row, row: Row) -> Row:
+    return Row(row.group, row.name, row.n, row.timing, row.value, row.unit,
+               base.timing.median / row.timing.median, base.name, row.note)
+
+
+def _per_step(result, group, sdc, Q, R, states, *, slow_states, kf=False, extras=True):
+    n = sdc.n
+    fast = sdc.compiled()
+    rows = {}
+    control = control_available()
+
+    def add(name, fn, inputs=states, rounds=1, note=""):
+        rows[name] = Row(group, name, n, time_calls(fn, inputs, rounds=rounds), note=note)
+
+    add("lambdify + SciPy CARE", lambdify_step(sdc, Q, R), slow_states)
+    if control:
+        add(f"lambdify + control.lqr ({control})", control_step(sdc, Q, R), slow_states)
+    add("SDRE schur (NumPy model)", SDRE(sdc, Q, R, solver="schur"), slow_states)
+    if extras:
+        add("SDRE newton (NumPy model)", SDRE(sdc, Q, R, solver="newton"), slow_states,
+            note="Python-evaluated A(x), B(x); compiled warm Newton")
+    fused = SDRE(fast, Q, R)
+    add("SDRE fused CARE (auto)", fused, note="one compiled call per step")
+    if extras:
+        add("SDRE fused DARE zoh 1 kHz (auto)", SDRE(fast, Q, R, dt=1e-3),
+            note="Hewer from the previous step")
+        x0 = np.zeros(n)
+        lqr = LQR(fast.A(x0), fast.B(x0), Q, R)
+        add("LQR", lqr)
+        inner = SDRE(fast, Q, R)
+        zone = np.deg2rad(4.0)
+
+        def met(x):
+            return lqr(x) if abs(x[2]) < zone else inner(x)
+
+        add("MET-SDRE (emulated: LQR inside |phi| < 4 deg)", met,
+            note="controllers/met_sdre.py is another issue; this is LQR-or-fused-SDRE")
+        fp = SDRE(sdc, Q, R, dt=1e-3, solver="fixed-point", iterations=(100, 20))
+        exact = SDRE(fast, Q, R, dt=1e-3)
+        errs = []
+        for x in slow_states:
+            fp(x)
+            _, S_fp, _ = fp.gain(x)
+            _, S_ex, _ = exact.gain(x)
+            errs.append(np.linalg.norm(S_fp - S_ex) / np.linalg.norm(S_ex))
+        fp.reset()
+        add("SDRE fixed-point DARE, 20 it/step (4.7)", fp, slow_states,
+            note=f"error in P: median {np.median(errs):.1e}, p90 {np.percentile(errs, 90):.1e}")
+    if kf:
+        H_states = states
+        args = (1e-3, 1e-6 * np.eye(n), np.diag([2.4655e-6, 6.4831e-9]), np.zeros(n),
+                1e-4 * np.eye(n))
+        ys = [np.array([x[0], x[2]]) for x in H_states]
+        u = np.array([0.5])
+        kf_fast = SDCKalmanFilter(fast, *args)
+        kf_slow = SDCKalmanFilter(sdc, *args)
+        rows["SDC-KF step fused"] = Row(group, "SDC-KF step fused", n,
+                                        time_calls(lambda y: kf_fast.step(y, u), ys))
+        rows["SDC-KF step (NumPy model)"] = Row(group, "SDC-KF step (NumPy model)", n,
+                                                time_calls(lambda y: kf_slow.step(y, u),
+                                                           ys[:len(slow_states)]))
+    base = rows["lambdify + SciPy CARE"]
+    for name, row in rows.items():
+        if name == base.name:
+            result.add(row)
+        elif name.startswith("SDC-KF step fused"):
+            result.add(_ratio(rows["SDC-KF step (NumPy model)"], row))
+        elif name.startswith("SDC-KF"):
+            result.add(row)
+        else:
+            result.add(_ratio(base, row))
+    return rows
+
+
+def _grid(sdc, index_a, index_b, span_a, span_b, N):
+    side = int(np.sqrt(N))
+    a = np.linspace(-span_a, span_a, side)
+    b = np.linspace(-span_b, span_b, side)
+    states = np.zeros((side * side, sdc.n))
+    k = 0
+    for i, va in enumerate(a):
+        for vb in (b if i % 2 == 0 else b[::-1]):  # a snake: neighbours stay neighbours
+            states[k, index_a], states[k, index_b] = va, vb
+            k += 1
+    return states
+
+
+def _batch(result, label, sdc, Q, R, states, loop_count):
+    import scipy.linalg as sla
+
+    fast = sdc.compiled()
+    A, B = fast.A_batch(states), fast.B_batch(states)
+    care_batch(A[:100], B[:100], Q, R)  # warm-up
+    seconds = time_block(lambda: care_batch(A, B, Q, R), repeats=2)
+    rate = A.shape[0] / seconds
+    R2 = np.atleast_2d(R)
+    loop = time_block(lambda: [sla.solve_continuous_are(A[k], B[k], Q, R2)
+                               for k in range(loop_count)], repeats=1) / loop_count
+    _, _, paths = care_batch(A, B, Q, R, full_output=True)
+    warm = np.mean(paths == ("newton"))
+    result.add(Row("batch", f"SciPy CARE loop {label}", sdc.n, value=1 / loop, unit="1/s"))
+    result.add(Row("batch", f"care_batch {label}", sdc.n, value=rate, unit="1/s",
+                   ratio=rate * loop, baseline=f"SciPy CARE loop {label}",
+                   note=f"N = {A.shape[0]}, {100 * warm:.0f}% warm Newton"))
+    ctrl = SDRE(fast, Q, R)
+    seconds = time_block(lambda: ctrl.gain_batch(states), repeats=1)
+    result.add(Row("batch", f"SDRE.gain_batch {label}", sdc.n, value=A.shape[0] / seconds,
+                   unit="1/s", note="model evaluation + solve + eigenvalues"))
+    return rate
+
+
+def _simulation(result, fast, seconds):
+    x0 = [0.0, 0.0, np.deg2rad(6), 0.0]
+    ctrl = SDRE(fast, CARTPOLE_Q, 1.0, saturation=12.0)
+    simulate(fast, ctrl, x0, 0.05, dt=1e-3, integrator="rk4")  # warm-up
+    wall = time_block(lambda: simulate(fast, ctrl, x0, seconds, dt=1e-3, integrator="rk4"),
+                      repeats=2)
+    short = 0.1
+    slow = time_block(lambda: simulate(fast.sdc, SDRE(fast.sdc, CARTPOLE_Q, 1.0, saturation=12.0,
+                                                      solver="schur"), x0, short, dt=1e-3),
+                      repeats=1) * seconds / short
+    result.add(Row("simulation", "solve_ivp + SDRE schur (scaled from 0.1 s)", 4, value=slow,
+                   unit="s"))
+    result.add(Row("simulation", f"{seconds:g} s at 1 kHz: fused SDRE + compiled RK4", 4,
+                   value=wall, unit="s", ratio=slow / wall,
+                   baseline="solve_ivp + SDRE schur (scaled from 0.1 s)"))
+    return wall
+
+
+_COLD = """
+import json, time
+t0 = time.perf_counter()
+import numpy as np
+import sdrekit as sk
+t1 = time.perf_counter()
+from sdrekit.bench.models import cartpole
+sdc = cartpole()
+t2 = time.perf_counter()
+ctrl = sk.SDRE(sdc.compiled(), np.diag([1e3, 1.0, 5e3, 1e2]), 1.0)
+u = ctrl(np.array([0.0, 0.0, 0.1, 0.0]))
+t3 = time.perf_counter()
+print(json.dumps({"import": t1 - t0, "model": t2 - t1, "first": t3 - t2}))
+"""
+
+
+def _cold_start(result):
+    src = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([src, os.environ.get("PYTHONPATH", "")])}
+    runs = []
+    for _ in range(2):  # the first run may fill the disk cache
+        out = subprocess.run([sys.executable, "-c", _COLD], capture_output=True, text=True,
+                             env=env, check=True)
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    t = runs[-1]
+    result.add(Row("cold start", "import sdrekit", 4, value=t["import"], unit="s"))
+    result.add(Row("cold start", "cart-pole System + SDC (SymPy, verification)", 4,
+                   value=t["model"], unit="s"))
+    result.add(Row("cold start", "first compiled call (load cache, workspace, step)", 4,
+                   value=t["first"], unit="s"))
+    return t["import"] + t["first"], t
+
+
+def run_bench(*, quick: bool = False, cold: bool = True, progress=None) -> BenchResult:
+    """Run the suite; ``quick`` shrinks every size (for smoke tests)."""
+    say = progress or (lambda msg: None)
+    result = BenchResult()
+    result.notes.append(f"threads: numba {_numba_threads()}, BLAS limited by the caller; "
+                        f"python-control: {control_available() or 'not installed'}")
+    Q4, R = CARTPOLE_Q, 1.0
+    sdc4 = cartpole()
+    fast4 = sdc4.compiled()
+    say("closed-loop states (cart-pole, 1 kHz)")
+    states, _ = _closed_loop_states(fast4, Q4, R, [0.0, 0.0, np.deg2rad(6), 0.0],
+                                    0.2 if quick else 2.0, 1e-3)
+    slow = states[:: 10 if not quick else 20][:200]
+    say("per-step n = 4")
+    rows4 = _per_step(result, "step n=4 cart-pole", sdc4, Q4, R, states, slow_states=slow,
+                      kf=True)
+    say("per-step n = 5")
+    sdc5 = cartpole(True)
+    Q5 = np.diag([1e3, 1.0, 5e3, 1e2, 1e2])  # Appendix A, 5-state model
+    states5, _ = _closed_loop_states(sdc5.compiled(), Q5, R, [0.0, 0.0, np.deg2rad(6), 0.0, 0.0],
+                                     0.2 if quick else 2.0, 1e-3)
+    rows5 = _per_step(result, "step n=5 cart-pole+motor", sdc5, Q5, R, states5,
+                      slow_states=states5[::10][:200], kf=False, extras=False)
+    say("per-step n = 12")
+    sdc12 = pendulum_chain()
+    x12 = np.zeros(12)
+    x12[:6] = 0.2 * np.cos(np.arange(6))
+    states12, _ = _closed_loop_states(sdc12.compiled(), np.eye(12), np.eye(3), x12,
+                                      0.05 if quick else 0.3, 1e-3)
+    _per_step(result, "step n=12 pendulum chain", sdc12, np.eye(12), np.eye(3), states12,
+              slow_states=states12[::5][:60], extras=False)
+    say("batch")
+    e = _erdem()
+    rate2 = _batch(result, "n=2 (Erdem A2 grid)", e, 10 * np.eye(2), 1.0,
+                   _grid(e, 0, 1, 3.0, 3.0, 10_000 if quick else 250_000), 200)
+    rate4 = _batch(result, "n=4 (cart-pole grid)", sdc4, Q4, R,
+                   _grid(sdc4, 2, 3, 0.6, 2.0, 5_000 if quick else 100_000), 200)
+    say("simulation")
+    sim = _simulation(result, fast4, 1.0 if quick else 10.0)
+    step4 = rows4["SDRE fused CARE (auto)"].timing.median
+    ratio4 = rows4["lambdify + SciPy CARE"].timing.median / step4
+    step5 = rows5["SDRE fused CARE (auto)"].timing.median
+    T = result.targets
+    T.append(Target("SDRE step n=4, public API, median", step4, 6.0, "us", step4 <= 6.0))
+    T.append(Target("SDRE step n=4 vs lambdify + SciPy", ratio4, 80.0, "x", ratio4 >= 80.0))
+    T.append(Target("SDRE step n=5, public API, median", step5, 8.0, "us", step5 <= 8.0))
+    T.append(Target("batch CARE n=2", rate2, 1e6, "1/s", rate2 >= 1e6))
+    T.append(Target("batch CARE n=4", rate4, 3e5, "1/s", rate4 >= 3e5))
+    if not quick:
+        T.append(Target("10 s cart-pole SDRE at 1 kHz", sim, 0.2, "s", sim < 0.2))
+    if cold:
+        say("cold start")
+        total, _ = _cold_start(result)
+        T.append(Target("cold start: import + first compiled call", total, 2.0, "s",
+                        total < 2.0))
+    return result
+
+
+def _erdem():
+    from ..systems import erdem
+
+    return erdem()["A2"]
+
+
+def _numba_threads() -> int:
+    import numba
+
+    return numba.get_num_threads()
+
+
+def load_average() -> str:
+    try:
+        return " ".join(f"{v:.2f}" for v in os.getloadavg())
+    except OSError:  # pragma: no cover - not on every platform
+        return "n/a"
+
+
+def timestamp() -> str:
+    return time.strftime("%Y-%m-%d %H:%M:%S")
