@@ -59,16 +59,19 @@ def test_warm_start_is_kept_reset_and_seedable(cart):
         ctrl.warm = np.eye(3)
 
 
-def test_a_jump_the_warm_gain_cannot_follow(erdem_case):
-    # A3 at (0.1, 0.1) and then at (0, 4): B = [0, x1] vanishes, the warm gain is useless
-    fast = erdem_case["A3"].compiled()
-    ctrl = sk.SDRE(fast, 2 * np.eye(2), 0.5)
-    ref = sk.SDRE(erdem_case["A3"], 2 * np.eye(2), 0.5, solver="schur")
-    ctrl([1.0, 0.1])
-    ctrl.warm = 1e-3 * np.eye(2)  # a warm start whose gain does not stabilize at the next state
-    x = np.array([3.0, 2.0])     # A3(x) has the unstable eigenvalue -1 + x1^2 > 0
+def test_a_jump_the_warm_gain_cannot_follow(cart):
+    sdc, fast = cart
+    ctrl = sk.SDRE(fast, Q4, R4)
+    ref = sk.SDRE(sdc, Q4, R4, solver="schur")
+    x = np.array([0.0, 0.0, 0.3, 0.0])
+    ctrl(x)
+    ctrl.warm = 1e-3 * np.eye(4)  # the gain of this warm start cannot hold the pendulum up
     np.testing.assert_allclose(ctrl(x), ref(x), rtol=1e-10)
     assert ctrl.last.path == "sign"
+    ctrl(x + 1e-5)
+    ctrl(x + 2e-5)  # then an extrapolated warm start from the last two solutions
+    np.testing.assert_allclose(ctrl(x + 3e-5), ref(x + 3e-5), rtol=1e-10)
+    assert ctrl.last.path == "newton" and ctrl.fused.work.iterations == 1
 
 
 def test_failure_policies_in_the_fused_path(erdem_case):
@@ -98,7 +101,7 @@ def test_modes(erdem_case):
     ref = sk.SDRE(A2, lambda x: np.diag(1 + x**2), 1.0, solver="schur")
     for x in ([2.0, 2.0], [2.1, 1.9], [-1.0, 0.5]):
         np.testing.assert_allclose(state_q(x), ref(x), rtol=1e-10)
-    assert state_q.last.path == "newton"
+    assert state_q.last.path == "closed-form"  # two states, one input
     with pytest.raises(ValueError, match="solver must be one of"):
         sk.SDRE(A2, np.eye(2), 1.0, solver="kleinman")
 

@@ -40,7 +40,8 @@ def test_random_problems_cold_and_warm(discrete):
             ref = scipy_solve(A, B, Q, R)
             X, K, info = solve(A, B, Q, R)
             assert rel(X, ref) < RTOL, (n, m, info)
-            assert info.path in (("sda",) if discrete else ("sign",))
+            closed = not discrete and (n, m) == (2, 1)  # CARE closed form, see care2.py
+            assert info.path == ("sda" if discrete else "closed-form" if closed else "sign")
             Kref = np.linalg.solve(R + B.T @ ref @ B, B.T @ ref @ A) if discrete else \
                 np.linalg.solve(R, B.T @ ref)
             assert rel(K, Kref) < RTOL
@@ -48,7 +49,7 @@ def test_random_problems_cold_and_warm(discrete):
             A2 = A + 1e-3 * rng.normal(size=(n, n))
             X2, _, info2 = solve(A2, B, Q, R, X)
             assert rel(X2, scipy_solve(A2, B, Q, R)) < RTOL
-            assert info2.path == ("hewer" if discrete else "newton")
+            assert info2.path == ("hewer" if discrete else "closed-form" if closed else "newton")
             assert info2.iterations <= 6 and info2.residual < 1e-11  # quadratic from ~1e-2
 
 
@@ -96,15 +97,20 @@ def test_warm_gain_that_does_not_stabilize_falls_back_to_the_direct_solve():
 
 
 def test_semidefinite_Q_is_certified():
-    # Q = diag(1, 0): the Lyapunov certificate of (A - G X) needs the fallback test
-    A = np.array([[0.0, 1.0], [-2.0, -0.5]])
-    B = np.array([[0.0], [1.0]])
-    Q = np.diag([1.0, 0.0])
+    # Q = diag(1, 0, 0): the Lyapunov certificate of (A - G X) needs the fallback test
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-2.0, -0.5, 0.3]])
+    B = np.array([[0.0], [0.0], [1.0]])
+    Q = np.diag([1.0, 0.0, 0.0])
     X, _, info = care_newton(A, B, Q, 1.0)
     assert info.path == "sign" and rel(X, sla.solve_continuous_are(A, B, Q, 1.0)) < RTOL
     X2, _, info2 = care_newton(A + 0.01, B, Q, 1.0, X)
     assert info2.path == "newton"
     assert rel(X2, sla.solve_continuous_are(A + 0.01, B, Q, 1.0)) < RTOL
+    # and the two-state closed form
+    A2, B2, Q2 = A[1:, 1:], B[1:], np.diag([1.0, 0.0])
+    X3, _, info3 = care_newton(A2, B2, Q2, 1.0)
+    assert info3.path == "closed-form"
+    assert rel(X3, sla.solve_continuous_are(A2, B2, Q2, 1.0)) < RTOL
 
 
 def test_large_n_uses_scipy_lyapunov_and_schur():

@@ -1,7 +1,8 @@
 """Continuous algebraic Riccati equation ``A'X + XA - X G X + Q = 0``, ``G = B R^-1 B'``.
 
-``care_solve`` tries Newton-Kleinman from a warm start (the previous solution), and when that is
-not possible or fails, a direct solve by the matrix sign function of the Hamiltonian polished by
+``care_solve`` uses the closed form of :mod:`.care2` for two states and one input; otherwise it
+tries Newton-Kleinman from a warm start (the previous solution), and when that is not possible
+or fails, a direct solve by the matrix sign function of the Hamiltonian polished by
 Newton steps. Every result it accepts has a relative residual below ``rtol`` (or, once the
 Newton correction is at rounding level, below ``ACCEPT``) and a certificate that ``A - G X`` is
 Hurwitz: Cholesky factors of ``X`` and of ``S = -(Ac'X + X Ac)`` prove it by Lyapunov's
@@ -9,7 +10,8 @@ theorem. When ``Q`` is only semidefinite, ``S`` may be singular; the certificate
 positive definite solution ``Y`` of ``Ac'Y + Y Ac = -I``.
 
 Status codes (negative: nothing accepted, the caller falls back to the Schur method):
-  0 warm Newton, 1 direct (sign + Newton), -1 warm gain not stabilizing, -2 no convergence,
+  0 warm Newton, 1 direct (sign + Newton), 2 closed form (n = 2, m = 1; see :mod:`.care2`),
+  -1 warm gain not stabilizing, -2 no convergence,
   -3 singular Lyapunov equation, -4 no stabilization certificate, -5 R not positive definite,
   -6 direct iteration failed.
 """
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .care2 import care_closed_form_2x1
 from .linalg import (
     add,
     all_finite,
@@ -28,15 +31,16 @@ from .linalg import (
     inverse,
     lu_factor,
     lu_solve_columns,
+    mat,
     matmul,
     matmul_tn,
     solve_spd,
     symmetrize,
 )
-from .lyapunov import lyapunov, workspace
+from .lyapunov import lyapunov
 from .options import kernel, leaf
 
-OK_WARM, OK_DIRECT = 0, 1
+OK_WARM, OK_DIRECT, OK_CLOSED_FORM = 0, 1, 2
 NOT_STABILIZING, NO_CONVERGENCE, SINGULAR, NO_CERTIFICATE, R_NOT_PD, DIRECT_FAILED = (
     -1, -2, -3, -4, -5, -6)
 ACCEPT = 1e-11
@@ -46,13 +50,15 @@ STEP = 1e-8
 
 
 @kernel
-def input_weight(B, R, G, RinvBt):
-    """``RinvBt = R^-1 B'`` and ``G = B R^-1 B'``; False when R is not positive definite."""
+def input_weight(B, R, G, RinvBt, fs):
+    """``RinvBt = R^-1 B'`` and ``G = B R^-1 B'``; False when R is not positive definite.
+    Scratch: ``m^2``."""
     n, m = B.shape
     for i in range(m):
         for j in range(n):
             RinvBt[i, j] = B[j, i]
-    if not solve_spd(R, RinvBt, np.empty((m, m))):
+    Lm, _ = mat(fs, 0, m, m)
+    if not solve_spd(R, RinvBt, Lm):
         return False
     matmul(B, RinvBt, G)
     symmetrize(G)
@@ -76,27 +82,28 @@ def _residual(A, G, Q, X, AtX, GX, XGX):
 
 
 @kernel
-def _certified(A, X, AtX, GX, XGX, L, M, piv, b):
-    """True when ``Ac = A - G X`` is provably Hurwitz (see the module docstring)."""
+def _certified(A, X, AtX, GX, XGX, L, fs, iscr):
+    """True when ``Ac = A - G X`` is provably Hurwitz (see the module docstring).
+    Scratch: ``3 n^2`` + :func:`~.lyapunov.lyapunov`'s."""
     n = A.shape[0]
-    S = np.empty((n, n))
+    S, o = mat(fs, 0, n, n)
     for i in range(n):
         for j in range(n):
             S[i, j] = 2.0 * XGX[i, j] - AtX[i, j] - AtX[j, i]
     if cholesky(X, L) and cholesky(S, L):
         return True
-    Ac = np.empty((n, n))
+    Ac, o = mat(fs, o, n, n)
+    Y, o = mat(fs, o, n, n)
     copy(A, Ac)
     add(Ac, GX, -1.0)
-    Y = np.empty((n, n))
     identity(S)
-    if not lyapunov(Ac, S, Y, M, piv, b):
+    if not lyapunov(Ac, S, Y, fs[o:], iscr):
         return False
     return cholesky(Y, L)
 
 
 @kernel
-def newton_kleinman(A, G, Q, X, maxiter, rtol, out):
+def newton_kleinman(A, G, Q, X, maxiter, rtol, out, fs, iscr):
     """Newton-Kleinman iterations from ``X`` (overwritten with the last iterate).
 
     Stops when the relative residual is below ``rtol``, or when the last correction was below
@@ -105,16 +112,17 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out):
     the relative residual. A non-stabilizing start is detected at the first step when
     ``Q + X G X > 0``: the Lyapunov solution is then positive definite iff ``A - G X`` is
     Hurwitz. Returns 0 or a negative status of the module docstring.
+    Scratch: ``7 n^2`` + :func:`_certified`'s.
     """
     n = A.shape[0]
-    AtX = np.empty((n, n))
-    GX = np.empty((n, n))
-    XGX = np.empty((n, n))
-    Ac = np.empty((n, n))
-    W = np.empty((n, n))
-    Nk = np.empty((n, n))
-    L = np.empty((n, n))
-    M, piv, b = workspace(n)
+    AtX, o = mat(fs, 0, n, n)
+    GX, o = mat(fs, o, n, n)
+    XGX, o = mat(fs, o, n, n)
+    Ac, o = mat(fs, o, n, n)
+    W, o = mat(fs, o, n, n)
+    Nk, o = mat(fs, o, n, n)
+    L, o = mat(fs, o, n, n)
+    rest = fs[o:]
     res = _residual(A, G, Q, X, AtX, GX, XGX)
     step = np.inf
     it = 0
@@ -128,7 +136,7 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out):
                 Ac[i, j] = A[i, j] - GX[i, j]
                 W[i, j] = AtX[i, j] + AtX[j, i] - XGX[i, j] + Q[i, j]
         symmetrize(W)
-        if not lyapunov(Ac, W, Nk, M, piv, b):
+        if not lyapunov(Ac, W, Nk, rest, iscr):
             out[0], out[1] = it, res
             return SINGULAR
         add(X, Nk, 1.0)
@@ -145,28 +153,29 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out):
     out[0], out[1] = it, res
     if not np.isfinite(res):
         return NO_CONVERGENCE
-    if not _certified(A, X, AtX, GX, XGX, L, M, piv, b):
+    if not _certified(A, X, AtX, GX, XGX, L, rest, iscr):
         return NO_CERTIFICATE
     return 0
 
 
 @kernel
-def sign_care(A, G, Q, X, tol, maxiter):
+def sign_care(A, G, Q, X, tol, maxiter, fs, iscr):
     """A stabilizing ``X`` from the matrix sign of the Hamiltonian ``[[A, -G], [-Q, -A']]``
     (Roberts 1971; determinant scaling, Byers 1987). Returns False when the iteration breaks
-    down (Hamiltonian eigenvalues on or near the imaginary axis)."""
+    down (Hamiltonian eigenvalues on or near the imaginary axis).
+    Scratch: ``17 n^2`` floats, ``2 n`` ints."""
     n = A.shape[0]
     n2 = 2 * n
-    Z = np.empty((n2, n2))
+    Z, o = mat(fs, 0, n2, n2)
+    Zi, o = mat(fs, o, n2, n2)
+    work, o = mat(fs, o, n2, n2)
+    piv = iscr[:n2]
     for i in range(n):
         for j in range(n):
             Z[i, j] = A[i, j]
             Z[i, n + j] = -G[i, j]
             Z[n + i, j] = -Q[i, j]
             Z[n + i, n + j] = -A[j, i]
-    Zi = np.empty((n2, n2))
-    work = np.empty((n2, n2))
-    piv = np.empty(n2, dtype=np.int64)
     scaling = True
     converged = False
     for _ in range(maxiter):
@@ -193,36 +202,47 @@ def sign_care(A, G, Q, X, tol, maxiter):
     if not converged:
         return False
     # sign(H) [I; X] = -[I; X]:  [W12; W22 + I] X = -[W11 + I; W21]  (least squares)
-    Mm = np.empty((n2, n))
-    Nn = np.empty((n2, n))
+    Mm, o = mat(fs, o, n2, n)
+    Nn, o = mat(fs, o, n2, n)
+    MtM, o = mat(fs, o, n, n)
     for i in range(n):
         for j in range(n):
             Mm[i, j] = Z[i, n + j]
             Mm[n + i, j] = Z[n + i, n + j] + (1.0 if i == j else 0.0)
             Nn[i, j] = -(Z[i, j] + (1.0 if i == j else 0.0))
             Nn[n + i, j] = -Z[n + i, j]
-    MtM = np.empty((n, n))
     matmul_tn(Mm, Mm, MtM)
     matmul_tn(Mm, Nn, X)
-    pv = np.empty(n, dtype=np.int64)
-    if lu_factor(MtM, pv) == -np.inf:
+    if not lu_factor(MtM, piv):
         return False
-    lu_solve_columns(MtM, pv, X)
+    lu_solve_columns(MtM, piv, X)
     symmetrize(X)
     return all_finite(X)
 
 
 @leaf
-def care_solve(A, B, Q, R, X, K, warm, maxiter, rtol, out):
+def extrapolate(X, Xp, Xw):
+    """``Xw = 2 X - Xp``: the next solution predicted from the last two (a smooth sequence of
+    problems makes its error second order, so one Newton step finishes it)."""
+    n = X.shape[0]
+    for i in range(n):
+        for j in range(n):
+            Xw[i, j] = 2.0 * X[i, j] - Xp[i, j]
+
+
+@kernel
+def care_solve(A, B, Q, R, X, Xp, K, warm, maxiter, rtol, out, fs, iscr):
     """Solve the CARE into ``X`` and ``K = R^-1 B'X``.
 
     Parameters
     ----------
-    X : (n, n)
-        In: the warm start when ``warm``. Out: the solution; unchanged when the status is
-        negative.
+    X, Xp : (n, n)
+        In: the last and the previous solutions, the warm start when ``warm >= 1``
+        (``warm >= 2``: Newton starts from the extrapolation ``2 X - Xp`` first). Out: the
+        solution in ``X`` and the last one in ``Xp``; unchanged when the status is negative.
     out : (2,) float array
         Lyapunov solves done and final relative residual.
+    fs, iscr : float and int scratch (see :func:`scratch_size`).
 
     Returns
     -------
@@ -230,28 +250,51 @@ def care_solve(A, B, Q, R, X, K, warm, maxiter, rtol, out):
         A status of the module docstring.
     """
     n, m = B.shape
-    G = np.empty((n, n))
-    RinvBt = np.empty((m, n))
-    if not input_weight(B, R, G, RinvBt):
+    G, o = mat(fs, 0, n, n)
+    RinvBt, o = mat(fs, o, m, n)
+    Xw, o = mat(fs, o, n, n)
+    rest = fs[o:]
+    if not input_weight(B, R, G, RinvBt, rest):
         return R_NOT_PD
-    Xw = np.empty((n, n))
     done = 0.0
     status = NOT_STABILIZING
-    for attempt in range(2):  # 0: Newton from the warm start; 1: sign function + Newton
-        if attempt == 0:
-            if not warm:
-                continue
-            copy(X, Xw)
-        elif not sign_care(A, G, Q, Xw, 1e-10, 100):
-            return DIRECT_FAILED
-        status = newton_kleinman(A, G, Q, Xw, maxiter, rtol, out)
-        out[0] += done
-        done = out[0]
-        if status == 0:
-            status = attempt
-            break
+    if n == 2 and m == 1:
+        if care_closed_form_2x1(A, B, G, Q, R, Xw, rest, iscr):
+            status = newton_kleinman(A, G, Q, Xw, maxiter, rtol, out, rest, iscr)
+            done = out[0]
+            if status == 0:
+                status = OK_CLOSED_FORM
+    if status < 0:
+        # 0: Newton from the extrapolated warm start; 1: from the warm start; 2: sign + Newton
+        for attempt in range(3):
+            if attempt == 0:
+                if warm < 2:
+                    continue
+                extrapolate(X, Xp, Xw)
+            elif attempt == 1:
+                if warm < 1:
+                    continue
+                copy(X, Xw)
+            elif not sign_care(A, G, Q, Xw, 1e-10, 100, rest, iscr):
+                return DIRECT_FAILED
+            status = newton_kleinman(A, G, Q, Xw, maxiter, rtol, out, rest, iscr)
+            out[0] += done
+            done = out[0]
+            if status == 0:
+                status = OK_WARM if attempt < 2 else OK_DIRECT
+                break
     if status < 0:
         return status
+    copy(X, Xp)
     copy(Xw, X)
     matmul(RinvBt, X, K)
     return status
+
+
+def scratch_size(n: int, m: int) -> tuple[int, int]:
+    """Float and int scratch that :func:`care_solve` needs (an upper bound)."""
+    N = n * (n + 1) // 2
+    newton = 7 * n * n + 3 * n * n + N * N + N
+    sign = 17 * n * n
+    closed = 48
+    return 2 * n * n + m * n + max(m * m, newton, sign, closed), max(N, 2 * n, 8)

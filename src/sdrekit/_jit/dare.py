@@ -21,6 +21,7 @@ from .care import (
     R_NOT_PD,
     SINGULAR,
     STEP,
+    extrapolate,
     input_weight,
 )
 from .linalg import (
@@ -30,30 +31,31 @@ from .linalg import (
     fro,
     identity,
     inverse,
+    mat,
     matmul,
     matmul_nt,
     matmul_tn,
     solve_spd,
     symmetrize,
 )
-from .lyapunov import stein, workspace
-from .options import kernel, leaf
+from .lyapunov import stein
+from .options import kernel
 
 
 @kernel
-def _gain(A, B, R, X, K, AtXA, quad, XB, S, Lm):
+def _gain(A, B, R, X, K, AtXA, quad, XB, S, Lm, fs):
     """``K = (R + B'XB)^-1 B'XA`` and the relative DARE residual pieces; False when
-    ``R + B'XB`` is not positive definite."""
+    ``R + B'XB`` is not positive definite. Scratch: ``n^2 + m n``."""
     n, m = B.shape
+    XA, o = mat(fs, 0, n, n)
+    BtXA, o = mat(fs, o, m, n)
     matmul(X, B, XB)
     matmul_tn(B, XB, S)
     for i in range(m):
         for j in range(m):
             S[i, j] += R[i, j]
-    XA = np.empty((n, n))
     matmul(X, A, XA)
     matmul_tn(B, XA, K)          # B'XA
-    BtXA = np.empty((m, n))
     copy(K, BtXA)
     if not solve_spd(S, K, Lm):
         return False
@@ -86,10 +88,11 @@ def _closed_loop(A, B, K, Ac):
 
 
 @kernel
-def _certified(Ac, X, L, M, piv, b):
+def _certified(Ac, X, L, fs, iscr):
+    """Scratch: ``2 n^2`` + :func:`~.lyapunov.stein`'s."""
     n = X.shape[0]
-    XAc = np.empty((n, n))
-    S = np.empty((n, n))
+    XAc, o = mat(fs, 0, n, n)
+    S, o = mat(fs, o, n, n)
     matmul(X, Ac, XAc)
     matmul_tn(Ac, XAc, S)
     for i in range(n):
@@ -99,36 +102,36 @@ def _certified(Ac, X, L, M, piv, b):
     if cholesky(X, L) and cholesky(S, L):
         return True
     identity(XAc)
-    if not stein(Ac, XAc, S, M, piv, b):
+    if not stein(Ac, XAc, S, fs[o:], iscr):
         return False
     return cholesky(S, L)
 
 
 @kernel
-def hewer(A, B, Q, R, X, K, maxiter, rtol, out):
+def hewer(A, B, Q, R, X, K, maxiter, rtol, out, fs, iscr):
     """Hewer's iterations from ``X`` (overwritten); ``K`` receives the gain of the last ``X``.
 
     Correction form: ``Ac' N Ac - N = -Res(X)``, ``X <- X + N`` (with the optimal gain of ``X``
     the DARE residual equals ``Ac'X Ac - X + Q + K'RK``). Stopping rule, ``out`` and the
     first-step stabilization test as :func:`~sdrekit._jit.care.newton_kleinman`.
-    Returns 0 or a negative status.
+    Returns 0 or a negative status. Scratch: ``7 n^2 + 2 m n + 2 m^2`` + the callees'.
     """
     n, m = B.shape
-    AtXA = np.empty((n, n))
-    quad = np.empty((n, n))
-    XB = np.empty((n, m))
-    S = np.empty((m, m))
-    Lm = np.empty((m, m))
-    Ac = np.empty((n, n))
-    W = np.empty((n, n))
-    Nk = np.empty((n, n))
-    RK = np.empty((m, n))
-    L = np.empty((n, n))
-    M, piv, b = workspace(n)
+    AtXA, o = mat(fs, 0, n, n)
+    quad, o = mat(fs, o, n, n)
+    Ac, o = mat(fs, o, n, n)
+    W, o = mat(fs, o, n, n)
+    Nk, o = mat(fs, o, n, n)
+    L, o = mat(fs, o, n, n)
+    XB, o = mat(fs, o, n, m)
+    RK, o = mat(fs, o, m, n)
+    S, o = mat(fs, o, m, m)
+    Lm, o = mat(fs, o, m, m)
+    rest = fs[o:]
     it = 0
     step = np.inf
     while True:
-        if not _gain(A, B, R, X, K, AtXA, quad, XB, S, Lm):
+        if not _gain(A, B, R, X, K, AtXA, quad, XB, S, Lm, rest):
             out[0], out[1] = it, np.inf
             return R_NOT_PD
         res = _residual(Q, X, AtXA, quad)
@@ -142,7 +145,7 @@ def hewer(A, B, Q, R, X, K, maxiter, rtol, out):
             for j in range(n):
                 W[i, j] = AtXA[i, j] - X[i, j] - quad[i, j] + Q[i, j]
         symmetrize(W)
-        if not stein(Ac, W, Nk, M, piv, b):
+        if not stein(Ac, W, Nk, rest, iscr):
             out[0], out[1] = it, res
             return SINGULAR
         add(X, Nk, 1.0)
@@ -158,29 +161,29 @@ def hewer(A, B, Q, R, X, K, maxiter, rtol, out):
         step = fro(Nk) / max(fro(X), 1e-300)
     out[0], out[1] = it, res
     _closed_loop(A, B, K, Ac)
-    if not _certified(Ac, X, L, M, piv, b):
+    if not _certified(Ac, X, L, rest, iscr):
         return NO_CERTIFICATE
     return 0
 
 
 @kernel
-def sda_dare(A, G, Q, X, tol, maxiter):
+def sda_dare(A, G, Q, X, tol, maxiter, fs, iscr):
     """The stabilizing ``X`` by structure-preserving doubling, ``G = B R^-1 B'``:
     ``A <- A (I + G H)^-1 A``, ``G <- G + A (I + G H)^-1 G A'``, ``H <- H + A' H (I + G H)^-1 A``
-    with ``H -> X``. Returns False on breakdown or no convergence."""
+    with ``H -> X``. Returns False on breakdown or no convergence. Scratch: ``8 n^2``, ``n``."""
     n = A.shape[0]
-    Ak = np.empty((n, n))
-    Gk = np.empty((n, n))
+    Ak, o = mat(fs, 0, n, n)
+    Gk, o = mat(fs, o, n, n)
+    Wm, o = mat(fs, o, n, n)
+    Wi, o = mat(fs, o, n, n)
+    work, o = mat(fs, o, n, n)
+    T1, o = mat(fs, o, n, n)
+    T2, o = mat(fs, o, n, n)
+    T3, o = mat(fs, o, n, n)
+    piv = iscr[:n]
     copy(A, Ak)
     copy(G, Gk)
     copy(Q, X)
-    Wm = np.empty((n, n))
-    Wi = np.empty((n, n))
-    work = np.empty((n, n))
-    piv = np.empty(n, dtype=np.int64)
-    T1 = np.empty((n, n))
-    T2 = np.empty((n, n))
-    T3 = np.empty((n, n))
     for _ in range(maxiter):
         matmul(Gk, X, Wm)
         for i in range(n):
@@ -208,35 +211,49 @@ def sda_dare(A, G, Q, X, tol, maxiter):
     return False
 
 
-@leaf
-def dare_solve(A, B, Q, R, X, K, warm, maxiter, rtol, out):
-    """Solve the DARE into ``X`` and ``K``; warm start, ``out`` and status as
+@kernel
+def dare_solve(A, B, Q, R, X, Xp, K, warm, maxiter, rtol, out, fs, iscr):
+    """Solve the DARE into ``X`` and ``K``; warm starts, ``out`` and status as
     :func:`~sdrekit._jit.care.care_solve` (0 Hewer from the warm start, 1 SDA + Hewer)."""
     n, m = B.shape
-    Xw = np.empty((n, n))
-    Kw = np.empty((m, n))
-    G = np.empty((n, n))
-    RinvBt = np.empty((m, n))
+    Xw, o = mat(fs, 0, n, n)
+    Kw, o = mat(fs, o, m, n)
+    G, o = mat(fs, o, n, n)
+    RinvBt, o = mat(fs, o, m, n)
+    rest = fs[o:]
     done = 0.0
     status = NOT_STABILIZING
-    for attempt in range(2):  # 0: Hewer from the warm start; 1: doubling + Hewer
+    # 0: Hewer from the extrapolated warm start; 1: from the warm start; 2: doubling + Hewer
+    for attempt in range(3):
         if attempt == 0:
-            if not warm:
+            if warm < 2:
+                continue
+            extrapolate(X, Xp, Xw)
+        elif attempt == 1:
+            if warm < 1:
                 continue
             copy(X, Xw)
         else:
-            if not input_weight(B, R, G, RinvBt):
+            if not input_weight(B, R, G, RinvBt, rest):
                 return R_NOT_PD
-            if not sda_dare(A, G, Q, Xw, 1e-12, 60):
+            if not sda_dare(A, G, Q, Xw, 1e-12, 60, rest, iscr):
                 return DIRECT_FAILED
-        status = hewer(A, B, Q, R, Xw, Kw, maxiter, rtol, out)
+        status = hewer(A, B, Q, R, Xw, Kw, maxiter, rtol, out, rest, iscr)
         out[0] += done
         done = out[0]
         if status == 0:
-            status = attempt
+            status = 0 if attempt < 2 else 1
             break
     if status < 0:
         return status
+    copy(X, Xp)
     copy(Xw, X)
     copy(Kw, K)
     return status
+
+
+def scratch_size(n: int, m: int) -> tuple[int, int]:
+    """Float and int scratch that :func:`dare_solve` needs (an upper bound)."""
+    N = n * (n + 1) // 2
+    hewer = 7 * n * n + 2 * m * n + 2 * m * m + max(n * n + m * n, 2 * n * n + N * N + N)
+    return 2 * n * n + 2 * m * n + max(m * m, 8 * n * n, hewer), max(N, n, 8)

@@ -9,9 +9,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from .linalg import copy, fill, lu_factor, lu_solve_columns, matmul
+from .linalg import copy, fill, lu_factor, lu_solve_columns, mat, matmul
 from .options import kernel
 
 _THETA7 = 0.9504178996162932
@@ -19,9 +17,9 @@ _B7 = (17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0)
 
 
 @kernel
-def expm(M, out):
+def expm(M, out, fs, iscr):
     """``out = exp(M)``; returns False when the Pade denominator is singular (never for finite
-    input in exact arithmetic)."""
+    input in exact arithmetic). Scratch: ``7 N^2`` floats, ``N`` ints."""
     N = M.shape[0]
     norm1 = 0.0
     for j in range(N):
@@ -33,33 +31,33 @@ def expm(M, out):
     if norm1 > _THETA7:
         s = math.ceil(math.log2(norm1 / _THETA7))
     scale = 0.5**s
-    Ms = np.empty((N, N))
+    Ms, o = mat(fs, 0, N, N)
+    M2, o = mat(fs, o, N, N)
+    M4, o = mat(fs, o, N, N)
+    M6, o = mat(fs, o, N, N)
+    inner, o = mat(fs, o, N, N)
+    V, o = mat(fs, o, N, N)
+    U, o = mat(fs, o, N, N)
     for i in range(N):
         for j in range(N):
             Ms[i, j] = scale * M[i, j]
-    M2 = np.empty((N, N))
-    M4 = np.empty((N, N))
-    M6 = np.empty((N, N))
     matmul(Ms, Ms, M2)
     matmul(M2, M2, M4)
     matmul(M4, M2, M6)
     b = _B7
-    inner = np.empty((N, N))
-    V = np.empty((N, N))
     for i in range(N):
         for j in range(N):
             inner[i, j] = b[7] * M6[i, j] + b[5] * M4[i, j] + b[3] * M2[i, j]
             V[i, j] = b[6] * M6[i, j] + b[4] * M4[i, j] + b[2] * M2[i, j]
         inner[i, i] += b[1]
         V[i, i] += b[0]
-    U = np.empty((N, N))
     matmul(Ms, inner, U)
     for i in range(N):
         for j in range(N):
             out[i, j] = V[i, j] + U[i, j]   # numerator, solved in place below
             V[i, j] -= U[i, j]              # denominator
-    piv = np.empty(N, dtype=np.int64)
-    if lu_factor(V, piv) == -np.inf:
+    piv = iscr[:N]
+    if not lu_factor(V, piv):
         return False
     lu_solve_columns(V, piv, out)
     for _ in range(s):
@@ -69,9 +67,10 @@ def expm(M, out):
 
 
 @kernel
-def discretize(A, B, dt, method, Ad, Bd):
+def discretize(A, B, dt, method, Ad, Bd, fs, iscr):
     """``Ad, Bd`` for sample time ``dt``: ``method`` 1 = Euler (``I + dt A``, ``dt B``), 2 = exact
-    zero-order hold (``expm([[A, B], [0, 0]] dt)``). Returns False on failure."""
+    zero-order hold (``expm([[A, B], [0, 0]] dt)``). Returns False on failure.
+    Scratch: ``9 (n + m)^2`` floats, ``n + m`` ints."""
     n, m = B.shape
     if method == 1:
         for i in range(n):
@@ -81,15 +80,15 @@ def discretize(A, B, dt, method, Ad, Bd):
                 Bd[i, j] = dt * B[i, j]
         return True
     N = n + m
-    block = np.empty((N, N))
+    block, o = mat(fs, 0, N, N)
+    E, o = mat(fs, o, N, N)
     fill(block, 0.0)
     for i in range(n):
         for j in range(n):
             block[i, j] = dt * A[i, j]
         for j in range(m):
             block[i, n + j] = dt * B[i, j]
-    E = np.empty((N, N))
-    if not expm(block, E):
+    if not expm(block, E, fs[o:], iscr):
         return False
     for i in range(n):
         for j in range(n):
@@ -97,3 +96,8 @@ def discretize(A, B, dt, method, Ad, Bd):
         for j in range(m):
             Bd[i, j] = E[i, n + j]
     return True
+
+
+def scratch_size(n: int, m: int) -> tuple[int, int]:
+    """Float and int scratch that :func:`discretize` needs."""
+    return 9 * (n + m) ** 2, n + m

@@ -13,12 +13,14 @@ from __future__ import annotations
 I_N, I_M, I_NP, I_WS_SIZE = 0, 1, 2, 3
 I_DISCRETE, I_METHOD = 4, 5            # METHOD: 0 Ad, Bd given; 1 Euler; 2 zero-order hold
 I_EVAL, I_ADDR_A, I_ADDR_B, I_ADDR_SOLVER = 6, 7, 8, 9
-I_WARM, I_MAXITER, I_SATURATE = 10, 11, 12
+I_WARM, I_MAXITER, I_SATURATE = 10, 11, 12  # WARM: solutions kept (0, 1 = X, 2 = X and Xp)
 I_ITER, I_SATURATED = 13, 14           # outputs
-I_OFF = 15                             # offsets of the float blocks, in BLOCKS order
-BLOCKS = ("p", "Q", "R", "lo", "hi", "X", "K", "u", "A", "B", "Ad", "Bd")
-O_P, O_Q, O_R, O_LO, O_HI, O_X, O_K, O_U, O_A, O_B, O_AD, O_BD = range(I_OFF, I_OFF + 12)
-I_SIZE = I_OFF + len(BLOCKS)
+I_IWS_SIZE, I_ISCRATCH = 15, 16        # total length of iws, offset of its int scratch
+I_OFF = 17                             # offsets of the float blocks, in BLOCKS order
+BLOCKS = ("p", "Q", "R", "lo", "hi", "X", "Xp", "K", "u", "A", "B", "Ad", "Bd", "scratch")
+(O_P, O_Q, O_R, O_LO, O_HI, O_X, O_XP, O_K, O_U, O_A, O_B, O_AD, O_BD,
+ O_SCRATCH) = range(I_OFF, I_OFF + len(BLOCKS))
+I_SIZE = I_OFF + len(BLOCKS)           # the int scratch follows
 
 # float slots
 F_DT, F_RTOL, F_ITERATIONS, F_RESIDUAL = 0, 1, 2, 3
@@ -28,7 +30,8 @@ F_HEADER = 4
 DISC_FAILED, MODEL_NOT_FINITE, X_NOT_FINITE = -7, -8, -9
 
 
-def block_shapes(n: int, m: int, n_params: int) -> dict:
+def block_shapes(n: int, m: int, n_params: int, scratch: int) -> dict:
     """Shape of each float block of :data:`BLOCKS`."""
     return {"p": (n_params,), "Q": (n, n), "R": (m, m), "lo": (m,), "hi": (m,), "X": (n, n),
-            "K": (m, n), "u": (m,), "A": (n, n), "B": (n, m), "Ad": (n, n), "Bd": (n, m)}
+            "Xp": (n, n), "K": (m, n), "u": (m,), "A": (n, n), "B": (n, m), "Ad": (n, n),
+            "Bd": (n, m), "scratch": (scratch,)}

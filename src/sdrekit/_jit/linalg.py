@@ -2,6 +2,11 @@
 
 Calling LAPACK through numba costs more than the arithmetic at these sizes; these routines work
 in place on preallocated arrays and report failure by return value instead of raising.
+
+Temporaries come from scratch arrays owned by the caller's workspace, never from the heap: a
+kernel takes the views it needs from the front of its ``fs`` (float64) and ``iscr`` (int64)
+scratch with :func:`mat` and :func:`vec` and passes the rest (``fs[o:]``) on to the kernels it
+calls, like a stack.
 """
 
 from __future__ import annotations
@@ -9,22 +14,31 @@ from __future__ import annotations
 import numpy as np
 
 from .options import kernel, leaf
+from .views import matrix_view
 
 _TINY = 1e-300
+
+
+@leaf
+def mat(fs, o, r, c):
+    """The (r, c) view of scratch ``fs`` at offset ``o``, and the next free offset."""
+    return matrix_view(fs, o, r, c), o + r * c
+
+
+@leaf
+def vec(fs, o, r):
+    """The length-``r`` view of scratch ``fs`` at offset ``o``, and the next free offset."""
+    return fs[o:o + r], o + r
 
 
 @kernel
 def lu_factor(M, piv):
     """LU with partial pivoting of the square ``M`` in place; ``piv`` receives the row swaps.
 
-    Returns
-    -------
-    float
-        ``log |det M|``, or ``-inf`` when a pivot is zero (or below ``1e-14`` relative to the
-        largest entry of its column): the matrix is singular to working precision.
+    Returns False when a pivot is zero or below ``1e-14`` relative to the largest entry of the
+    matrix: singular to working precision.
     """
     N = M.shape[0]
-    logdet = 0.0
     scale = 0.0
     for i in range(N):
         for j in range(N):
@@ -32,7 +46,8 @@ def lu_factor(M, piv):
             if v > scale:
                 scale = v
     if scale == 0.0:
-        return -np.inf
+        return False
+    tiny = 1e-14 * scale
     for k in range(N):
         p = k
         big = abs(M[k, k])
@@ -41,20 +56,28 @@ def lu_factor(M, piv):
             if v > big:
                 big, p = v, i
         piv[k] = p
-        if big <= 1e-14 * scale:
-            return -np.inf
+        if big <= tiny:
+            return False
         if p != k:
             for j in range(N):
                 M[k, j], M[p, j] = M[p, j], M[k, j]
         inv = 1.0 / M[k, k]
-        logdet += np.log(big)
         for i in range(k + 1, N):
             f = M[i, k] * inv
             M[i, k] = f
             if f != 0.0:
                 for j in range(k + 1, N):
                     M[i, j] -= f * M[k, j]
-    return logdet
+    return True
+
+
+@leaf
+def lu_logdet(LU):
+    """``log |det M|`` from :func:`lu_factor`'s output."""
+    s = 0.0
+    for k in range(LU.shape[0]):
+        s += np.log(abs(LU[k, k]))
+    return s
 
 
 @kernel
@@ -108,12 +131,11 @@ def lu_solve_columns(LU, piv, Bm):
 def inverse(M, out, work, piv):
     """``out = M^-1`` (``work`` is overwritten); returns ``log |det M|`` (``-inf``: singular)."""
     copy(M, work)
-    logdet = lu_factor(work, piv)
-    if logdet == -np.inf:
-        return logdet
+    if not lu_factor(work, piv):
+        return -np.inf
     identity(out)
     lu_solve_columns(work, piv, out)
-    return logdet
+    return lu_logdet(work)
 
 
 @kernel

@@ -7,12 +7,10 @@ Returns 1 when the state stops being finite or leaves ``|x_i| <= limit`` (the sa
 incomplete), else 0.
 
 Layout: ``iws = [address, n, m, n_params, substeps, off_p, off_Mx, off_Mu]``,
-``ws = [h, limit, ...blocks]``.
+``ws = [h, limit, p, Mx, Mu, 5 n scratch]``.
 """
 
 from __future__ import annotations
-
-import numpy as np
 
 from .options import entry
 from .pointers import call_model
@@ -32,11 +30,12 @@ def rk4(x, u, ws, iws):
     p = ws[iws[R_OFF_P]:iws[R_OFF_P] + npar]
     Mx = ws[iws[R_OFF_MX]:iws[R_OFF_MX] + n * n]
     Mu = ws[iws[R_OFF_MU]:iws[R_OFF_MU] + m * m]
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    z = np.empty(n)
+    o = iws[R_OFF_MU] + m * m       # five stage vectors follow the moments
+    k1 = ws[o:o + n]
+    k2 = ws[o + n:o + 2 * n]
+    k3 = ws[o + 2 * n:o + 3 * n]
+    k4 = ws[o + 3 * n:o + 4 * n]
+    z = ws[o + 4 * n:o + 5 * n]
     for _ in range(iws[R_SUBSTEPS]):
         call_model(address, x, u, p, k1)
         for i in range(n):

@@ -20,7 +20,7 @@ from .._validation import as_symmetric
 
 __all__ = ["FusedSDREStep", "fused_unavailable"]
 
-_PATHS = {False: ("newton", "sign"), True: ("hewer", "sda")}
+_PATHS = {False: ("newton", "sign", "closed-form"), True: ("hewer", "sda")}
 
 
 def fused_unavailable(model, Q, R) -> str:

@@ -26,7 +26,7 @@ class FusedKalmanStep:
         n, m, p = model.n, model.m, model.p
         par = model.param_vector(params)
         shapes = k.block_shapes(n, m, p, par.size)
-        iws = np.zeros(k.K_SIZE, dtype=np.int64)
+        iws = np.zeros(k.K_SIZE + n + m, dtype=np.int64)
         offset = k.F_HEADER
         for slot, name in enumerate(k.BLOCKS):
             iws[k.K_OFF + slot] = offset

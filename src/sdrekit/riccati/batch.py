@@ -18,7 +18,7 @@ from .schur import care, dare
 
 __all__ = ["care_batch", "dare_batch"]
 
-_PATHS = {False: {0: "newton", 1: "sign"}, True: {0: "hewer", 1: "sda"}}
+_PATHS = {False: {0: "newton", 1: "sign", 2: "closed-form"}, True: {0: "hewer", 1: "sda"}}
 
 
 def _stack(name, value, N, shape) -> np.ndarray:
@@ -118,8 +118,8 @@ def care_batch(A, B, Q, R, *, warm_start: bool = True, on_failure: str = "raise"
         A problem without a stabilizing solution raises :class:`RiccatiError` (with the
         problem's ``index`` attribute) or leaves NaN in its ``X`` and ``K``.
     full_output : bool
-        Also return the path of each solve (``"newton"``, ``"sign"``, ``"schur"``,
-        ``"failed"``).
+        Also return the path of each solve (``"newton"``, ``"sign"``, ``"closed-form"``
+        (two states, one input), ``"schur"``, ``"failed"``).
     threads : int, optional
         Number of chunks solved in parallel (default: numba's thread count).
 

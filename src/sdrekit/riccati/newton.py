@@ -48,7 +48,8 @@ class NewtonInfo:
     ----------
     path : str
         ``"newton"`` / ``"hewer"`` (from the warm start), ``"sign"`` / ``"sda"`` (direct solve
-        polished by Newton steps) or ``"schur"`` (SciPy fallback).
+        polished by Newton steps), ``"closed-form"`` (CARE with two states and one input, see
+        :mod:`sdrekit._jit.care2`) or ``"schur"`` (SciPy fallback).
     iterations : int
         Lyapunov / Stein solves done.
     residual : float
@@ -63,7 +64,7 @@ class NewtonInfo:
     reason: str = ""
 
 
-_PATHS = {False: ("newton", "sign"), True: ("hewer", "sda")}
+_PATHS = {False: ("newton", "sign", "closed-form"), True: ("hewer", "sda")}
 
 
 def _solve(A, B, Q, R, X0, discrete, rtol, maxiter):

@@ -47,19 +47,22 @@ class RiccatiWorkspace:
                  discretization: str = "zoh", addresses=None, rtol: float = 1e-13,
                  maxiter: int = 50, saturation=None):
         from .._jit import layout as k
-        from .._jit.core import riccati
+        from .._jit.core import riccati, scratch_size
         from .._jit.sdre import sdre_step
 
         if discretization not in _METHODS:
             raise ValueError(f"discretization must be 'zoh' or 'euler', got {discretization!r}")
-        shapes = k.block_shapes(n, m, n_params)
-        iws = np.zeros(k.I_SIZE, dtype=np.int64)
+        fscratch, iscratch = scratch_size(n, m)
+        shapes = k.block_shapes(n, m, n_params, fscratch)
+        iws = np.zeros(k.I_SIZE + iscratch, dtype=np.int64)
         offset = k.F_HEADER
         for slot, name in enumerate(k.BLOCKS):
             iws[k.I_OFF + slot] = offset
             offset += max(1, math.prod(shapes[name]))
         ws = np.zeros(offset)
         iws[k.I_WS_SIZE] = offset
+        iws[k.I_IWS_SIZE] = iws.size
+        iws[k.I_ISCRATCH] = k.I_SIZE
         iws[k.I_ADDR_SOLVER] = riccati.address
         for slot, name in enumerate(k.BLOCKS):
             o = int(iws[k.I_OFF + slot])

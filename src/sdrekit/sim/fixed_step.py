@@ -68,7 +68,7 @@ class RK4Stepper:
             offp = k.F_HEADER
             offx = offp + max(1, p.size)
             offu = offx + n * n
-            ws = np.zeros(offu + m * m)
+            ws = np.zeros(offu + m * m + 5 * n)
             ws[k.F_H], ws[k.F_LIMIT] = self.h, limit
             ws[offp:offp + p.size] = p
             iws = np.array([model.addresses["rhs"], n, m, p.size, self.substeps, offp, offx,
