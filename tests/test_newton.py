@@ -134,3 +134,30 @@ def test_no_stabilizing_solution_is_explained(erdem_case):
         care_newton(np.eye(2), np.ones((2, 1)), np.eye(2), 1.0, np.eye(3))
     with pytest.raises(ValueError, match="R must be positive definite"):
         care_newton(np.eye(2), np.ones((2, 1)), np.eye(2), 0.0)
+
+
+def test_reusable_solver_keeps_and_resets_its_warm_start(erdem_case):
+    from sdrekit.riccati import NewtonSolver
+
+    sdc = cartpole()
+    solver = NewtonSolver(4, 1)
+    assert solver.warm is None
+    Q = np.diag([10.0, 1.0, 50.0, 1.0])
+    paths = []
+    for s in np.linspace(0.1, 0.2, 6):
+        x = np.array([0.0, 0.0, s, 0.0])
+        X, _, info = solver.solve(sdc.A(x), sdc.B(x), Q, 1.0)
+        paths.append(info.path)
+        assert rel(X, sla.solve_continuous_are(sdc.A(x), sdc.B(x), Q, [[1.0]])) < RTOL
+    assert paths[0] == "sign" and set(paths[1:]) == {"newton"}
+    np.testing.assert_allclose(solver.warm, X)
+    solver.reset()
+    assert solver.warm is None
+    with pytest.raises(ValueError, match=r"B must be \(4, 1\)"):
+        solver.solve(np.eye(4), np.ones((4, 2)), np.eye(4), np.eye(2))
+    # the controller's Python-evaluated Newton path holds one, visibly
+    ctrl = sk.SDRE(erdem_case["A3"], 2 * np.eye(2), 0.5, solver="newton")
+    ctrl([1.0, 2.0])
+    np.testing.assert_allclose(ctrl.warm, np.eye(2), atol=1e-12)
+    ctrl.reset()
+    assert ctrl.warm is None

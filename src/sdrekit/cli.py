@@ -75,15 +75,17 @@ def bench(
     from .bench import render, run_bench
     from .bench.suite import load_average, timestamp
 
-    console.print(f"sdrekit bench, {timestamp()}, load average {load_average()}")
+    wide = Console(width=max(console.width, 170))
+    wide.print(f"sdrekit bench, {timestamp()}, load average {load_average()}")
     with threadpool_limits(limits=1):  # small matrices: threaded BLAS only adds contention
-        with console.status("benchmarking ...") as status:
+        with wide.status("benchmarking ...") as status:
             result = run_bench(quick=quick, cold=cold,
                                progress=lambda msg: status.update(f"benchmarking: {msg}"))
     for table in render(result):
-        console.print(table)
+        wide.print(table)
     for note in result.notes:
-        console.print(note)
+        wide.print(note)
+    wide.print(f"load average after: {load_average()}")
     if json_out is not None:
         json_out.write_text(result.to_json())
-        console.print(f"written {json_out}")
+        wide.print(f"written {json_out}")

@@ -2,17 +2,61 @@
 
 Importing anything here imports numba, so the rest of the package imports these modules lazily,
 inside the functions that need them: ``import sdrekit`` stays fast and numba-free. Every kernel is
-``@njit(cache=True)``: after the first run its machine code is loaded from disk.
+compiled with ``cache=True``: after the first run its machine code is loaded from disk.
 
 Modules
 -------
-linalg      small dense LU, inverse, Cholesky test, matrix products into preallocated arrays
+options     compile options shared by the kernels
+linalg      small dense LU, Cholesky, products, scratch views
+views       2-D views of scratch memory without reshape
 lyapunov    continuous Lyapunov and discrete Stein equations by symmetric-Kronecker LU
-care        Newton-Kleinman with warm start, matrix-sign direct solve, stabilization certificate
-dare        Hewer's iteration with warm start, structure-preserving doubling, certificate
+care        Newton-Kleinman with warm starts, matrix-sign direct solve, stabilization certificate
+care2       closed-form CARE for two states and one input
+dare        Hewer's iteration with warm starts, structure-preserving doubling, certificate
 expm        matrix exponential (Pade 7, scaling and squaring) and zero-order-hold discretization
-sdre        one SDRE step on evaluated matrices: discretize, solve, gain, input, saturation
+core        the Riccati solver as one C-callable function shared by all kernels
+layout      slots of the flat workspace (pure Python)
+pointers    calls through addresses: generated model functions and the shared solver
+sdre        one SDRE step: model evaluation, solve, gain, input, saturation
+batch       Riccati solutions over stacks, parallel over cores
 kalman      one predict + update step of the SDC Kalman filter
-batch       Riccati solutions over stacks of matrices, parallel over cores
+rk4         fixed-step RK4 over one sample of a generated plant
+evaluate    generated model functions called from Python
 special     removable-singularity functions (sin(a)/a, ...) exact at a = 0
 """
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+
+def _drop_stale_cache() -> None:
+    """Clear this package's numba cache when any kernel source changed.
+
+    numba invalidates a cached function only when its own file changes, but these kernels take
+    constants (the workspace layout) and callees from sibling modules; a stamp of all sources
+    keeps an edit in one file from running stale machine code compiled against another.
+    """
+    here = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(here.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    stamp = here / "__pycache__" / "sdrekit-kernels.stamp"
+    value = digest.hexdigest()
+    try:
+        if stamp.read_text() == value:
+            return
+    except OSError:
+        pass
+    try:
+        for cached in (here / "__pycache__").glob("*.nb[ic]"):
+            cached.unlink(missing_ok=True)
+        stamp.parent.mkdir(exist_ok=True)
+        stamp.write_text(value)
+    except OSError:  # a read-only install: numba then caches elsewhere, per installed version
+        pass
+
+
+_drop_stale_cache()

@@ -184,11 +184,13 @@ def _batch(result, label, sdc, Q, R, states, loop_count):
     loop = time_block(lambda: [sla.solve_continuous_are(A[k], B[k], Q, R2)
                                for k in range(loop_count)], repeats=1) / loop_count
     _, _, paths = care_batch(A, B, Q, R, full_output=True)
-    warm = np.mean(paths == ("newton"))
+    names, counts = np.unique(paths.astype(str), return_counts=True)
+    share = ", ".join(f"{100 * c / paths.size:.0f}% {p}" for p, c in zip(names, counts,
+                                                                        strict=True))
     result.add(Row("batch", f"SciPy CARE loop {label}", sdc.n, value=1 / loop, unit="1/s"))
     result.add(Row("batch", f"care_batch {label}", sdc.n, value=rate, unit="1/s",
                    ratio=rate * loop, baseline=f"SciPy CARE loop {label}",
-                   note=f"N = {A.shape[0]}, {100 * warm:.0f}% warm Newton"))
+                   note=f"N = {A.shape[0]}: {share}"))
     ctrl = SDRE(fast, Q, R)
     seconds = time_block(lambda: ctrl.gain_batch(states), repeats=1)
     result.add(Row("batch", f"SDRE.gain_batch {label}", sdc.n, value=A.shape[0] / seconds,

@@ -96,7 +96,9 @@ class SDRE(Controller):
         else:
             self.mode = "schur"
         self.fused = None
+        self._newton = None
         if self.mode == "newton":
+            from ..riccati.newton import NewtonSolver
             from .fused import FusedSDREStep, fused_unavailable
 
             if not fused_unavailable(sdc, self.Q, self.R):
@@ -105,6 +107,8 @@ class SDRE(Controller):
                                            saturation=self.saturation)
                 self.mode = "fused"
                 self._shape = (self.n,)
+            else:
+                self._newton = NewtonSolver(sdc.n, sdc.m, discrete=dt is not None)
 
     # -- warm start ----------------------------------------------------------------------------
     @property
@@ -116,12 +120,17 @@ class SDRE(Controller):
         """
         if self.fused is not None:
             return self.fused.warm
+        if self._newton is not None:
+            return self._newton.warm
         return None if self._warm is None else self._warm.copy()
 
     @warm.setter
     def warm(self, X) -> None:
         if self.fused is not None:
             self.fused.warm = X
+        elif self._newton is not None:
+            self._newton.warm = None if X is None else as_matrix("warm start", X,
+                                                                 (self.n, self.n))
         else:
             self._warm = None if X is None else as_matrix("warm start", X, (self.n, self.n))
 
@@ -132,6 +141,8 @@ class SDRE(Controller):
         self._warm = None
         if self.fused is not None:
             self.fused.reset()
+        if self._newton is not None:
+            self._newton.reset()
 
     # -- the Python path -----------------------------------------------------------------------
     def _matrices(self, x):
@@ -155,10 +166,7 @@ class SDRE(Controller):
             if not info.converged:
                 message = f"fixed-point: {info.iterations} iterations, last step {info.step:.1e}"
         elif mode == "newton":
-            from ..riccati.newton import care_newton, dare_newton
-
-            S, K, info = (care_newton if self.dt is None else dare_newton)(A, B, Q, R, self._warm)
-            self._warm = S
+            S, K, info = self._newton._solve(A, B, Q, R)
             path, message = info.path, info.reason
         else:
             S, K = care(A, B, Q, R) if self.dt is None else dare(A, B, Q, R)

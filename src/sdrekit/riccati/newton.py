@@ -21,7 +21,8 @@ import scipy.linalg as sla
 from ._checks import validate
 from .schur import care, dare
 
-__all__ = ["care_newton", "dare_newton", "NewtonInfo", "KRONECKER_MAX_N", "STATUS_REASONS"]
+__all__ = ["care_newton", "dare_newton", "NewtonSolver", "NewtonInfo", "KRONECKER_MAX_N",
+           "STATUS_REASONS"]
 
 KRONECKER_MAX_N = 12
 """Largest state dimension solved by the compiled Kronecker path."""
@@ -67,40 +68,111 @@ class NewtonInfo:
 _PATHS = {False: ("newton", "sign", "closed-form"), True: ("hewer", "sda")}
 
 
+class NewtonSolver:
+    """A reusable warm-started solver for a sequence of CARE (or DARE) problems of one size.
+
+    It keeps its compiled workspace and its last solution, which starts the next solve (the
+    last two, extrapolated, along a smooth sequence). :func:`care_newton` and
+    :func:`dare_newton` are its one-shot forms; a controller holds one per instance.
+
+    Parameters
+    ----------
+    n, m : int
+        State and input sizes.
+    discrete : bool
+        Solve DAREs (Hewer) instead of CAREs (Newton-Kleinman).
+    rtol, maxiter : stopping rule (see :func:`care_newton`).
+    """
+
+    def __init__(self, n: int, m: int, *, discrete: bool = False, rtol: float = 1e-13,
+                 maxiter: int = 50):
+        self.n, self.m, self.discrete = n, m, discrete
+        self.rtol, self.maxiter = rtol, maxiter
+        self._work = None
+        self._X = None  # warm start of the SciPy path (n > KRONECKER_MAX_N)
+        if n <= KRONECKER_MAX_N:
+            from .workspace import RiccatiWorkspace
+
+            self._work = RiccatiWorkspace(n, m, dt=1.0 if discrete else None, rtol=rtol,
+                                          maxiter=maxiter)
+            if discrete:
+                self._work.iws[self._work._k.I_METHOD] = 0  # the matrices are discrete already
+            self._zero = np.zeros(n)
+
+    @property
+    def warm(self) -> np.ndarray | None:
+        """A copy of the solution the next solve starts from, or None."""
+        if self._work is not None:
+            return self._work.X.copy() if self._work.warm else None
+        return None if self._X is None else self._X.copy()
+
+    @warm.setter
+    def warm(self, X) -> None:
+        if X is not None:
+            X = np.asarray(X, dtype=float)
+            if X.shape != (self.n, self.n):
+                raise ValueError(f"X0 must be ({self.n}, {self.n}), got {X.shape}")
+            X = 0.5 * (X + X.T)
+        if self._work is None:
+            self._X = X
+        elif X is None:
+            self._work.warm = False
+        else:
+            self._work.X[:] = X
+            self._work.warm = True
+
+    def reset(self) -> None:
+        """Forget the warm start."""
+        self.warm = None
+
+    def solve(self, A, B, Q, R, X0=None):
+        """Validate and solve; ``X0`` replaces the kept warm start. Returns ``X, K, info``."""
+        A, B, Q, R = validate(A, B, Q, R)
+        if B.shape != (self.n, self.m):
+            raise ValueError(f"B must be ({self.n}, {self.m}), got {B.shape}")
+        if X0 is not None:
+            self.warm = X0
+        return self._solve(A, B, Q, R)
+
+    def _solve(self, A, B, Q, R):
+        """Solve validated float arrays (the controllers' path)."""
+        discrete = self.discrete
+        if self._work is None:
+            result = _newton_scipy(A, B, Q, R, self._X, discrete, self.rtol, self.maxiter)
+            reason = "the Newton iteration did not converge to a certified solution"
+        else:
+            w = self._work
+            if discrete:
+                w.Ad[:], w.Bd[:] = A, B
+            else:
+                w.A[:], w.B[:] = A, B
+            w.Q[:], w.R[:] = Q, R
+            status = w.step(self._zero)
+            if status >= 0:
+                return w.X.copy(), w.K.copy(), NewtonInfo(_PATHS[discrete][status],
+                                                          w.iterations, w.residual)
+            result = None
+            reason = STATUS_REASONS.get(status, f"status {status}")
+        if result is None:
+            X, K = (dare if discrete else care)(A, B, Q, R)
+            result = X, K, NewtonInfo("schur", 0, float("nan"), reason)
+        self.warm = result[0]
+        return result
+
+
 def _solve(A, B, Q, R, X0, discrete, rtol, maxiter):
     A, B, Q, R = validate(A, B, Q, R)
-    n, m = B.shape
+    solver = NewtonSolver(*B.shape, discrete=discrete, rtol=rtol, maxiter=maxiter)
     if X0 is not None:
-        X0 = np.asarray(X0, dtype=float)
-        if X0.shape != (n, n):
-            raise ValueError(f"X0 must be ({n}, {n}), got {X0.shape}")
-    if n > KRONECKER_MAX_N:
-        result = _newton_scipy(A, B, Q, R, X0, discrete, rtol, maxiter)
-        if result is not None:
-            return result
-        reason = "the Newton iteration did not converge to a certified solution"
-    else:
-        from .workspace import RiccatiWorkspace
-
-        ws = RiccatiWorkspace(n, m, dt=1.0 if discrete else None, rtol=rtol, maxiter=maxiter)
-        ws.A[:], ws.B[:], ws.Q[:], ws.R[:] = A, B, Q, R
-        if discrete:
-            ws.Ad[:], ws.Bd[:] = A, B
-            ws.iws[ws._k.I_METHOD] = 0  # the matrices are already discrete: no discretization
-        if X0 is not None:
-            ws.X[:] = X0
-            ws.warm = True
-        status = ws.step(np.zeros(n))
-        if status >= 0:
-            return ws.X.copy(), ws.K.copy(), NewtonInfo(_PATHS[discrete][status], ws.iterations,
-                                                        ws.residual)
-        reason = STATUS_REASONS.get(status, f"status {status}")
-    X, K = (dare if discrete else care)(A, B, Q, R)
-    return X, K, NewtonInfo("schur", 0, float("nan"), reason)
+        solver.warm = X0
+    return solver._solve(A, B, Q, R)
 
 
 def care_newton(A, B, Q, R, X0=None, *, rtol: float = 1e-13, maxiter: int = 50):
     """Stabilizing CARE solution by Newton-Kleinman, warm-started from ``X0``.
+
+    For a sequence of problems keep a :class:`NewtonSolver` instead (it reuses its workspace and
+    its last solutions).
 
     Parameters
     ----------
@@ -110,8 +182,8 @@ def care_newton(A, B, Q, R, X0=None, *, rtol: float = 1e-13, maxiter: int = 50):
         Warm start, typically the solution at a nearby state. Used when its gain stabilizes
         (checked); otherwise the solve is direct.
     rtol : float
-        Relative residual at which the iteration stops (results stalled by rounding above it
-        are accepted up to 1e-11).
+        Relative residual at which the iteration stops (once the Newton correction is at
+        rounding level, results up to 1e-11 are accepted).
     maxiter : int
         Newton steps allowed per attempt.
 
