@@ -95,3 +95,11 @@ def test_shapes_are_checked():
         care_batch(np.zeros((3, 2, 2)), np.ones((2, 1)), np.eye(2), -1.0)
     with pytest.raises(ValueError, match="on_failure must be 'raise' or 'nan'"):
         care_batch(np.zeros((3, 2, 2)), np.ones((2, 1)), np.eye(2), 1.0, on_failure="skip")
+
+
+def test_gain_batch_on_a_numeric_model(erdem_case):
+    A2 = erdem_case["A2"]
+    numeric = sk.NumericSDC(A2.A, A2.B, 2, 1)
+    states = np.array([[2.0, 2.0], [1.0, -1.0]])
+    _, S, _ = sk.SDRE(numeric, 10 * np.eye(2), 1.0).gain_batch(states)
+    np.testing.assert_allclose(S[0], [[2.6372, 1.0869], [1.0869, 1.9263]], atol=1e-4)  # (4.8)

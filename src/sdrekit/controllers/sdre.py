@@ -258,7 +258,9 @@ class SDRE(Controller):
         """``(K, S, E)`` at each row of ``states`` (N, n), for surfaces and region-of-attraction
         sweeps: the Riccati equations are solved by :func:`~sdrekit.riccati.care_batch` (or
         ``dare_batch``), compiled and parallel over cores, warm-starting along the rows (order
-        neighbouring states next to each other for speed).
+        neighbouring states next to each other for speed). Whatever ``solver`` the controller
+        uses, the batch results are those of the compiled solver (equal to Schur's to about
+        1e-12); a state it declines is solved by Schur.
 
         Parameters
         ----------
@@ -278,8 +280,12 @@ class SDRE(Controller):
         X = np.asarray(states, dtype=float)
         if X.ndim != 2 or X.shape[1] != self.n:
             raise ValueError(f"states must have shape (N, {self.n}), got {X.shape}")
-        A = self.sdc.A_batch(X, self.params)
-        B = self.sdc.B_batch(X, self.params)
+        if hasattr(self.sdc, "A_batch"):
+            A = self.sdc.A_batch(X, self.params)
+            B = self.sdc.B_batch(X, self.params)
+        else:  # a model given by callables
+            A = np.stack([self.sdc.A(x, self.params) for x in X])
+            B = np.stack([self.sdc.B(x, self.params) for x in X])
         Q = self.Q.constant if self.Q.constant is not None else \
             np.stack([self.Q(x, a) for x, a in zip(X, A, strict=True)])
         R = self.R.constant if self.R.constant is not None else \
