@@ -1,13 +1,14 @@
 """Continuous algebraic Riccati equation ``A'X + XA - X G X + Q = 0``, ``G = B R^-1 B'``.
 
 ``care_solve`` uses the closed form of :mod:`.care2` for two states and one input; otherwise it
-tries Newton-Kleinman from a warm start (the previous solution), and when that is not possible
-or fails, a direct solve by the matrix sign function of the Hamiltonian polished by
-Newton steps. Every result it accepts has a relative residual below ``rtol`` (or, once the
-Newton correction is at rounding level, below ``ACCEPT``) and a certificate that ``A - G X`` is
-Hurwitz: Cholesky factors of ``X`` and of ``S = -(Ac'X + X Ac)`` prove it by Lyapunov's
-theorem. When ``Q`` is only semidefinite, ``S`` may be singular; the certificate is then a
-positive definite solution ``Y`` of ``Ac'Y + Y Ac = -I``.
+tries Newton-Kleinman from the extrapolation ``2 X - Xp`` of the last two solutions (one Newton
+step along a smooth sequence), then from the last solution, and when neither gives a certified
+result, a direct solve by the matrix sign function of the Hamiltonian polished by Newton steps.
+Every result it accepts has a relative residual below ``rtol`` (or, once the Newton correction is
+at rounding level, below ``ACCEPT``) and a certificate that ``A - G X`` is Hurwitz: Cholesky
+factors of ``X`` and of ``S = -(Ac'X + X Ac)`` prove it by Lyapunov's theorem. When ``Q`` is only
+semidefinite, ``S`` may be singular; the certificate is then a positive definite solution ``Y`` of
+``Ac'Y + Y Ac = -I``.
 
 Status codes (negative: nothing accepted, the caller falls back to the Schur method):
   0 warm Newton, 1 direct (sign + Newton), 2 closed form (n = 2, m = 1; see :mod:`.care2`),

@@ -1,11 +1,12 @@
 """Discrete algebraic Riccati equation ``A'XA - X - A'XB (R + B'XB)^-1 B'XA + Q = 0``.
 
-``dare_solve`` tries Hewer's iteration (Newton for the DARE) from a warm start, and otherwise a
-direct solve by the structure-preserving doubling algorithm (SDA; Chu, Fan, Lin 2005) polished
-by Hewer steps. Accepted results have a relative residual below ``rtol`` and a certificate that
-``A - B K`` is Schur stable: Cholesky factors of ``X`` and of ``X - Ac'X Ac`` (Stein), or a
-positive definite solution of ``Ac'Y Ac - Y = -I`` when ``Q`` is only semidefinite. Status codes
-as in :mod:`.care` (-6: SDA failed).
+``dare_solve`` tries Hewer's iteration (Newton for the DARE) from the extrapolated and then the
+last warm start (as :func:`~sdrekit._jit.care.care_solve`), and otherwise a direct solve by the
+structure-preserving doubling algorithm (SDA; Chu, Fan, Lin 2005) polished by Hewer steps. Accepted
+results have a relative residual below ``rtol`` and a certificate that ``A - B K`` is Schur stable:
+Cholesky factors of ``X`` and of ``X - Ac'X Ac`` (Stein), or a positive definite solution of
+``Ac'Y Ac - Y = -I`` when ``Q`` is only semidefinite. Status codes as in :mod:`.care` (-6: SDA
+failed).
 """
 
 from __future__ import annotations
