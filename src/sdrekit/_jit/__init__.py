@@ -14,7 +14,7 @@ care        Newton-Kleinman with warm starts, matrix-sign direct solve, stabiliz
 care2       closed-form CARE for two states and one input
 dare        Hewer's iteration with warm starts, structure-preserving doubling, certificate
 expm        matrix exponential (Pade 7, scaling and squaring) and zero-order-hold discretization
-core        the Riccati solver as one C-callable function shared by all kernels
+core        what the C-callable solvers share; core_care, core_dare: the CARE and DARE solvers
 layout      slots of the flat workspace (pure Python)
 pointers    calls through addresses: generated model functions and the shared solver
 sdre        one SDRE step: model evaluation, solve, gain, input, saturation

@@ -47,7 +47,7 @@ class RiccatiWorkspace:
                  discretization: str = "zoh", addresses=None, rtol: float = 1e-13,
                  maxiter: int = 50, saturation=None):
         from .._jit import layout as k
-        from .._jit.core import riccati, scratch_size
+        from .._jit.core import scratch_size, solver_address
         from .._jit.sdre import sdre_step
 
         if discretization not in _METHODS:
@@ -63,7 +63,7 @@ class RiccatiWorkspace:
         iws[k.I_WS_SIZE] = offset
         iws[k.I_IWS_SIZE] = iws.size
         iws[k.I_ISCRATCH] = k.I_SIZE
-        iws[k.I_ADDR_SOLVER] = riccati.address
+        iws[k.I_ADDR_SOLVER] = solver_address(dt is not None)
         for slot, name in enumerate(k.BLOCKS):
             o = int(iws[k.I_OFF + slot])
             size = math.prod(shapes[name])
