@@ -50,7 +50,7 @@ def test_random_problems_cold_and_warm(discrete):
             X2, _, info2 = solve(A2, B, Q, R, X)
             assert rel(X2, scipy_solve(A2, B, Q, R)) < RTOL
             assert info2.path == ("hewer" if discrete else "closed-form" if closed else "newton")
-            assert info2.iterations <= 6 and info2.residual < 1e-11  # quadratic from ~1e-2
+            assert info2.iterations <= 6 and info2.residual < 1e-12  # quadratic from ~1e-2
 
 
 def test_thesis_values_erdem(erdem_case):
@@ -161,3 +161,20 @@ def test_reusable_solver_keeps_and_resets_its_warm_start(erdem_case):
     np.testing.assert_allclose(ctrl.warm, np.eye(2), atol=1e-12)
     ctrl.reset()
     assert ctrl.warm is None
+
+
+@pytest.mark.parametrize("discrete", [False, True], ids=["care", "dare"])
+def test_every_fast_result_equals_scipy(discrete):
+    # 300 seeded random problems, n <= 8: whatever the compiled path accepts is SciPy's solution
+    rng = np.random.default_rng(2024)
+    scipy_solve = sla.solve_discrete_are if discrete else sla.solve_continuous_are
+    solve = dare_newton if discrete else care_newton
+    fast = 0
+    for _ in range(300):
+        n = int(rng.integers(1, 9))
+        m = int(rng.integers(1, min(n, 3) + 1))
+        A, B, Q, R = random_problem(rng, n, m, discrete)
+        X, _, info = solve(A, B, Q, R)
+        assert rel(X, scipy_solve(A, B, Q, R)) < RTOL, (n, m, info)
+        fast += info.path != "schur"
+    assert fast >= 280  # the Schur fallback is for the ill-conditioned few

@@ -44,8 +44,10 @@ from .options import kernel, leaf
 OK_WARM, OK_DIRECT, OK_CLOSED_FORM = 0, 1, 2
 NOT_STABILIZING, NO_CONVERGENCE, SINGULAR, NO_CERTIFICATE, R_NOT_PD, DIRECT_FAILED = (
     -1, -2, -3, -4, -5, -6)
-ACCEPT = 1e-11
-"""Largest relative residual accepted once the iteration has reached rounding level."""
+ACCEPT = 1e-12
+"""Largest relative residual accepted once the iteration has reached rounding level. Realistic
+models stall below 1e-13; problems stalling above 1e-12 are ill-conditioned (||X|| >> 1), where
+Newton's accuracy is limited by the residual's rounding, and go to the Schur fallback instead."""
 STEP = 1e-8
 """A relative Newton correction below this leaves an iterate exact to rounding."""
 

@@ -183,7 +183,7 @@ def care_newton(A, B, Q, R, X0=None, *, rtol: float = 1e-13, maxiter: int = 50):
         (checked); otherwise the solve is direct.
     rtol : float
         Relative residual at which the iteration stops (once the Newton correction is at
-        rounding level, results up to 1e-11 are accepted).
+        rounding level, results up to 1e-12 are accepted; beyond, the Schur fallback).
     maxiter : int
         Newton steps allowed per attempt.
 
@@ -229,7 +229,7 @@ def _newton_scipy(A, B, Q, R, X0, discrete, rtol, maxiter):
         rel = np.linalg.norm(res) / max(scale, 1e-300)
         if not np.isfinite(rel):
             return None
-        if rel <= rtol or (it > 0 and rel <= 1e-11 and rel > 0.25 * prev):
+        if rel <= rtol or (it > 0 and rel <= 1e-12 and rel > 0.25 * prev):
             break
         if it == maxiter:
             return None
