@@ -121,7 +121,9 @@ def care_batch(A, B, Q, R, *, warm_start: bool = True, on_failure: str = "raise"
         Also return the path of each solve (``"newton"``, ``"sign"``, ``"closed-form"``
         (two states, one input), ``"schur"``, ``"failed"``).
     threads : int, optional
-        Number of chunks solved in parallel (default: numba's thread count).
+        Number of chunks solved in parallel (default: numba's thread count). Do not call
+        batch solves from several Python threads at once: numba's default threading layer
+        runs one parallel region at a time.
 
     Returns
     -------
