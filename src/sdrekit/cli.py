@@ -158,3 +158,31 @@ def codegen_command(
         with console.status("compiling ..."):
             build(gen)
         console.print("[green]compiled with -Wall -Wextra -std=c99 -pedantic -Werror[/green]")
+
+
+@app.command()
+def bench(
+    quick: bool = typer.Option(False, "--quick", help="Small sizes (a smoke test, not figures)."),
+    cold: bool = typer.Option(True, "--cold/--no-cold", help="Measure the cold start too."),
+    json_out: Path = typer.Option(None, "--json", help="Also write the results as JSON."),
+) -> None:
+    """Time the compiled fast path against SciPy and python-control, all in this process."""
+    from threadpoolctl import threadpool_limits
+
+    from .bench import render, run_bench
+    from .bench.suite import load_average, timestamp
+
+    wide = Console(width=max(console.width, 170))
+    wide.print(f"sdrekit bench, {timestamp()}, load average {load_average()}")
+    with threadpool_limits(limits=1):  # small matrices: threaded BLAS only adds contention
+        with wide.status("benchmarking ...") as status:
+            result = run_bench(quick=quick, cold=cold,
+                               progress=lambda msg: status.update(f"benchmarking: {msg}"))
+    for table in render(result):
+        wide.print(table)
+    for note in result.notes:
+        wide.print(note)
+    wide.print(f"load average after: {load_average()}")
+    if json_out is not None:
+        json_out.write_text(result.to_json())
+        wide.print(f"written {json_out}")
