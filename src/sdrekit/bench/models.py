@@ -40,7 +40,11 @@ def _motor():
 @lru_cache(maxsize=2)
 def cartpole(motor_state: bool = False) -> SDC:
     """The cart-pole SDC of thesis (4.14)-(4.16); states ``(x, x', phi, phi')`` (+ ``w``), input
-    the motor voltage ``E``."""
+    the motor voltage ``E``. Without the motor state it is :func:`sdrekit.systems.cartpole`'s."""
+    if not motor_state:
+        from ..systems import cartpole as case
+
+        return case().sdc
     P = {k: sp.Float(v) for k, v in CARTPOLE_PARAMETERS.items()}
     tau, kp = (sp.Float(v) for v in _motor())
     M, m, L, b, Jp, g, Rr, J = (P[k] for k in ("M", "m", "L", "b", "Jp", "g", "Rr", "J"))
@@ -48,14 +52,13 @@ def cartpole(motor_state: bool = False) -> SDC:
     s, c = sp.sin(phi), sp.cos(phi)
     inertia = Jp + m * L**2
     eta = inertia * (M + m) - m**2 * L**2 * c**2
-    beta = J * kp / (tau * Rr)
     damping = b + J / (tau * Rr**2)              # b + gamma of (4.15)
     kappa = J / (tau * Rr)
-    force = kappa * om if motor_state else beta * E
+    force = kappa * om
     drive = force - damping * v + m * L * w**2 * s
     xdd = (inertia * drive - m * L * c * m * g * L * s) / eta
     pdd = ((M + m) * m * g * L * s - m * L * c * drive) / eta
-    states = [x, v, phi, w] + ([om] if motor_state else [])
+    states = [x, v, phi, w, om]
     f = [v, xdd.subs(E, 0), w, pdd.subs(E, 0)]
     g_col = [0, sp.diff(xdd, E), 0, sp.diff(pdd, E)]
     a22 = -damping * inertia / eta
@@ -65,18 +68,17 @@ def cartpole(motor_state: bool = False) -> SDC:
     a43 = (M + m) * m * g * L * s / (phi * eta)
     a44 = -m**2 * L**2 * s * c * w / eta
     A = [[0, 1, 0, 0], [0, a22, a23, a24], [0, 0, 0, 1], [0, a42, a43, a44]]
-    if motor_state:
-        f.append(-om / tau)
-        g_col.append(kp / tau)
-        A = [[*row, 0] for row in A]
-        A[1][4] = inertia * kappa / eta
-        A[3][4] = -m * L * c * kappa / eta
-        A.append([0, 0, 0, 0, -1 / tau])
+    f.append(-om / tau)
+    g_col.append(kp / tau)
+    A = [[*row, 0] for row in A]
+    A[1][4] = inertia * kappa / eta
+    A[3][4] = -m * L * c * kappa / eta
+    A.append([0, 0, 0, 0, -1 / tau])
     n = len(states)
     C = [[1] + [0] * (n - 1), [0, 0, 1] + [0] * (n - 3)]
     system = System(states, [E], f, [[gi] for gi in g_col], h=[x, phi],
                     name=f"cartpole{n}")
-    return SDC(system, A, C=C, name="(4.16)" if not motor_state else "(4.16)+motor")
+    return SDC(system, A, C=C, name="(4.16)+motor")
 
 
 @lru_cache(maxsize=1)
