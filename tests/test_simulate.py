@@ -105,3 +105,15 @@ def test_input_errors(erdem_case):
         sk.simulate(erdem_case["A3"], ctrl, [1.0, 2.0], 0.0)
     with pytest.raises(ValueError, match="x0 must be finite"):
         sk.simulate(erdem_case["A3"], ctrl, [np.nan, 2.0], 1.0)
+
+
+def test_wall_clock_budget_stops_the_run(erdem_case):
+    ctrl = sk.SDRE(erdem_case["A2"], Q_OPT, R_OPT)
+    traj = sk.simulate(erdem_case["A2"], ctrl, [5.0, 5.0], 10.0, max_seconds=1e-6)
+    assert traj.status == "timeout" and "max_seconds" in traj.message
+    assert traj.t[-1] < 10.0 and np.all(np.isfinite(traj.x))
+    samp = sk.simulate(erdem_case["A2"], sk.SDRE(erdem_case["A2"], Q_OPT, R_OPT, dt=0.01),
+                       [5.0, 5.0], 10.0, dt=0.01, max_seconds=1e-6)
+    assert samp.status == "timeout" and samp.t[-1] < 10.0
+    with pytest.raises(ValueError, match="max_seconds must be positive"):
+        sk.simulate(erdem_case["A2"], ctrl, [5.0, 5.0], 1.0, max_seconds=0.0)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -25,7 +27,7 @@ def simulate(model, controller, x0, t_final: float, *, dt: float | None = None,
              method: str = "RK45", integrator: str = "solve_ivp", substeps: int = 1,
              divergence_bound: float = 1e6, params=None,
              sensor=None, observer=None, actuator=None, progress: bool = False,
-             label: str = "") -> Trajectory:
+             max_seconds: float | None = None, label: str = "") -> Trajectory:
     """Simulate ``xdot = f(x) + g(x) u`` under ``u = controller(x)``.
 
     Parameters
@@ -63,6 +65,9 @@ def simulate(model, controller, x0, t_final: float, *, dt: float | None = None,
         E.g. a dead zone; the applied input is what ``u`` records and what the cost uses.
     progress : bool
         Show a progress bar for sampled-data runs.
+    max_seconds : float, optional
+        Wall-clock budget: past it the run stops with ``status="timeout"`` and returns what it
+        has (a stiff closed loop far from its design region can otherwise take very long).
 
     Returns
     -------
@@ -74,6 +79,9 @@ def simulate(model, controller, x0, t_final: float, *, dt: float | None = None,
     if getattr(controller, "n", x0.size) != x0.size:
         raise ValueError(f"x0 has {x0.size} states but the controller expects {controller.n}")
     limit = divergence_bound * max(1.0, float(np.max(np.abs(x0))))
+    if max_seconds is not None and not max_seconds > 0:
+        raise ValueError(f"max_seconds must be positive, got {max_seconds}")
+    deadline = np.inf if max_seconds is None else time.perf_counter() + max_seconds
     states, inputs = _names(model)
     controller.reset()
     if dt is None:
@@ -82,13 +90,13 @@ def simulate(model, controller, x0, t_final: float, *, dt: float | None = None,
         if integrator != "solve_ivp":
             raise ValueError(f"integrator={integrator!r} is for sampled-data loops: pass dt")
         return _continuous(model, controller, x0, t_final, n_points, rtol, atol, method, limit,
-                           params, states, inputs, label)
+                           params, states, inputs, label, deadline)
     if not dt > 0:
         raise ValueError(f"dt must be positive, got {dt}")
     stepper = make_stepper(integrator, model, x0.size, controller.m, dt, params, limit,
                            rtol=rtol, atol=atol, method=method, substeps=substeps)
     return _sampled(stepper, controller, x0, t_final, dt, limit, states, inputs, progress,
-                    label, sensor, observer, actuator)
+                    label, sensor, observer, actuator, deadline)
 
 
 def _control_at(controller, x, t):
@@ -114,24 +122,34 @@ def _split(z, n, m):
 
 
 def _continuous(model, controller, x0, t_final, n_points, rtol, atol, method, limit, params,
-                states, inputs, label):
+                states, inputs, label, deadline):
     n, m = x0.size, controller.m
 
     def escape(t, z):
         return limit - np.max(np.abs(z[:n]))
 
-    escape.terminal = True
+    stop_at = [np.inf]
+
+    def overtime(t, z):
+        # a function of t once the wall clock has run out, so the event solver can locate it
+        if stop_at[0] == np.inf and time.perf_counter() > deadline:
+            stop_at[0] = t
+        return stop_at[0] - t
+
+    escape.terminal = overtime.terminal = True
     t_eval = np.linspace(0.0, t_final, n_points)
     rhs = _augmented(model, n, params, lambda t, x: _control_at(controller, x, t))
     z0 = np.concatenate([x0, np.zeros(n * n + m * m)])
     sol = solve_ivp(rhs, (0.0, t_final), z0, method=method, t_eval=t_eval, rtol=rtol,
-                    atol=atol, events=escape)
+                    atol=atol, events=[escape, overtime])
     if sol.status == -1:
         raise RuntimeError(f"integration failed: {sol.message}")
-    status = "diverged" if sol.t_events[0].size else "ok"
-    message = f"|x| exceeded {limit:.3g} at t = {sol.t_events[0][0]:.4g} s" \
-        if status == "diverged" else ""
-    end = sol.y_events[0][0] if status == "diverged" else sol.y[:, -1]
+    status, message, end = "ok", "", sol.y[:, -1]
+    for k, (name, text) in enumerate((("diverged", f"|x| exceeded {limit:.3g}"),
+                                      ("timeout", "wall-clock budget max_seconds spent"))):
+        if sol.t_events[k].size:
+            status, message = name, f"{text} at t = {sol.t_events[k][0]:.4g} s"
+            end = sol.y_events[k][0]
     _, moments = _split(end, n, m)
     controller.reset()
     xs = sol.y[:n].T.copy()
@@ -144,7 +162,7 @@ def _continuous(model, controller, x0, t_final, n_points, rtol, atol, method, li
 
 
 def _sampled(stepper, controller, x0, t_final, dt, limit, states, inputs, progress, label,
-             sensor, observer, actuator):
+             sensor, observer, actuator, deadline):
     steps = round(t_final / dt)
     if steps < 1:
         raise ValueError(f"t_final {t_final} is shorter than one sample dt = {dt}")
@@ -173,6 +191,9 @@ def _sampled(stepper, controller, x0, t_final, dt, limit, states, inputs, progre
         if observer is not None:
             estimates.append(np.array(x_ctrl, dtype=float))
         if k == steps:
+            break
+        if time.perf_counter() > deadline:
+            status, message = "timeout", f"wall-clock budget max_seconds spent at t = {t:.4g} s"
             break
         x, diverged = stepper.advance(x, u, t)
         if bar is not None:

@@ -25,7 +25,8 @@ class Trajectory:
     sampled : bool
         True for sampled-data (zero-order hold) runs: ``u[k]`` holds on ``[t[k], t[k+1])``.
     status : str
-        ``"ok"``, or ``"diverged"`` when the state left the bound and the run stopped early.
+        ``"ok"``; ``"diverged"`` when the state left the bound, ``"timeout"`` when the wall-clock
+        budget ran out: the run stopped early and holds what it computed.
     moments : (int x x' dt, int u u' dt), optional
         Integrated along with the state by :func:`simulate`, so that :meth:`cost` is exact to
         the integrator's tolerance for any Q and R.
