@@ -261,8 +261,8 @@ def _resolve_kf(kf: SDCKalmanFilter) -> Design:
     return Design(kind="sdc-kf", method="kalman", sdc=sdc,
                   substitutions=_substitutions(sdc, kf.params), n=sdc.n, m=sdc.m, p=sdc.p,
                   dt=float(kf.dt), Q=Qd, gramian_fill=fill, Rv=np.asarray(kf.Rv, dtype=float),
-                  x0=np.asarray(kf._x0, dtype=float).copy(),
-                  P0=np.asarray(kf._P0, dtype=float).copy())
+                  x0=np.asarray(kf.x0, dtype=float),
+                  P0=np.asarray(kf.P0, dtype=float))
 
 
 def resolve(obj, *, real: str, max_iterations=None, tol=None, cold_start=None) -> Design:

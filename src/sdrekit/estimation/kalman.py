@@ -184,6 +184,16 @@ class SDCKalmanFilter:
         return self._fused is not None
 
     @property
+    def x0(self) -> np.ndarray:
+        """The initial estimate that :meth:`reset` returns to."""
+        return self._x0.copy()
+
+    @property
+    def P0(self) -> np.ndarray:
+        """The initial covariance that :meth:`reset` returns to."""
+        return self._P0.copy()
+
+    @property
     def x(self) -> np.ndarray:
         return self._x.copy()
 
