@@ -10,8 +10,8 @@ import sdrekit.systems
 from sdrekit.analysis import (
     VectorizedWeight,
     bracket_decomposition,
-    care_batch,
     closed_loop,
+    closed_loop_batch,
     controllability,
     improve,
     jacobian_identity,
@@ -99,9 +99,9 @@ def test_batched_care_matches_the_pointwise_solver(case):
         A, B = case[key].A_batch(X), case[key].B_batch(X)
         Qx = np.einsum("ni,ij->nij", X**2, np.eye(2)) + 0.1 * np.eye(2)
         for Q in (2.0 * np.eye(2), Qx):
-            ref = care_batch(A, B, Q, 0.5, method="loop")
+            ref = closed_loop_batch(A, B, Q, 0.5, method="loop")
             for method in ("closed-form", "hamiltonian"):
-                got = care_batch(A, B, Q, 0.5, method=method)
+                got = closed_loop_batch(A, B, Q, 0.5, method=method)
                 assert got.ok.all() and set(got.method) == {method}
                 np.testing.assert_allclose(got.K, ref.K, rtol=1e-7, atol=1e-9)
                 np.testing.assert_allclose(got.E, ref.E, rtol=1e-7, atol=1e-9)
@@ -111,14 +111,15 @@ def test_batched_care_general_size_and_fallbacks():
     rng = np.random.default_rng(5)
     A = rng.normal(size=(20, 3, 3))
     B = rng.normal(size=(20, 3, 2))
-    got = care_batch(A, B, np.eye(3), np.eye(2))
-    ref = care_batch(A, B, np.eye(3), np.eye(2), method="loop")
+    got = closed_loop_batch(A, B, np.eye(3), np.eye(2))
+    ref = closed_loop_batch(A, B, np.eye(3), np.eye(2), method="loop")
     np.testing.assert_allclose(got.K, ref.K, rtol=1e-7, atol=1e-9)
     # B = 0 with A stable: the closed form cannot place poles, the loop solves the Lyapunov case
-    stable = care_batch(np.array([-np.eye(2)]), np.zeros((1, 2, 1)), np.eye(2), 1.0)
+    stable = closed_loop_batch(np.array([-np.eye(2)]), np.zeros((1, 2, 1)), np.eye(2), 1.0)
     assert stable.ok[0] and stable.method[0] == "loop"
     # unstable and uncontrollable: reported with the reason, not a NaN surface
-    bad = care_batch(np.array([np.diag([3.0, -1.0])]), np.array([[[0.0], [1.0]]]), np.eye(2), 1.0)
+    bad = closed_loop_batch(np.array([np.diag([3.0, -1.0])]), np.array([[[0.0], [1.0]]]),
+                            np.eye(2), 1.0)
     assert not bad.ok[0] and "not stabilizable" in bad.reasons[0]
 
 

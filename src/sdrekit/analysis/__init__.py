@@ -3,7 +3,7 @@ observability with margins, Lie-bracket reachability and its per-column decompos
 Jacobian identity (3.19), batched determinant / eigenvalue surfaces of ``A(x)`` and of the SDRE
 closed loop, ranking of candidates and the iterative improvement procedure of §3.2."""
 
-from .batch_care import BatchCARE, care_batch
+from .closed_loop_batch import ClosedLoopBatch, closed_loop_batch
 from .improve import Improvement, Proposal, control_gap_objective, cost_objective, improve
 from .lie import (
                   BracketDecomposition,
@@ -23,7 +23,8 @@ __all__ = [
     "controllability", "observability", "region", "PointwiseRank",
     "lie_bracket", "lie_derivative", "reachability", "ReachabilitySet",
     "bracket_decomposition", "BracketDecomposition", "jacobian_identity", "JacobianIdentity",
-    "open_loop", "closed_loop", "plane", "Surface", "VectorizedWeight", "care_batch", "BatchCARE",
+    "open_loop", "closed_loop", "plane", "Surface", "VectorizedWeight",
+    "closed_loop_batch", "ClosedLoopBatch",
     "rank_parametrizations", "Ranking", "RankEntry",
     "improve", "Improvement", "Proposal", "cost_objective", "control_gap_objective",
 ]

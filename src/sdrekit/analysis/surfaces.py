@@ -10,7 +10,7 @@ import numpy as np
 
 from .._validation import as_matrix
 from ..controllers.weights import InverseGramian
-from .batch_care import care_batch, sort_eigenvalues
+from .closed_loop_batch import closed_loop_batch, sort_eigenvalues
 
 __all__ = ["Surface", "plane", "open_loop", "closed_loop", "VectorizedWeight"]
 
@@ -135,7 +135,7 @@ def closed_loop(sdc, Q, R, points, *, method: str = "auto", params=None,
         ``x -> (n, n)`` (evaluated point by point, slower)
     R : (m, m) array or scalar
     points : (N, n)
-    method : see :func:`~sdrekit.analysis.batch_care.care_batch`
+    method : see :func:`~sdrekit.analysis.closed_loop_batch.closed_loop_batch`
 
     Returns
     -------
@@ -148,5 +148,5 @@ def closed_loop(sdc, Q, R, points, *, method: str = "auto", params=None,
     B = sdc.B_batch(X, params)
     Qs = _weights("Q", Q, X, A, sdc.n)
     Rs = _weights("R", np.atleast_2d(R) if not callable(R) else R, X, A, sdc.m)
-    sol = care_batch(A, B, Qs, Rs, method=method)
+    sol = closed_loop_batch(A, B, Qs, Rs, method=method)
     return Surface(X, sol.det, sol.E, sol.ok, label or getattr(sdc, "name", ""), sol.reasons)

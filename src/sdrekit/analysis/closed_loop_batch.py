@@ -1,4 +1,6 @@
-"""The continuous Riccati equation at many states at once (for surfaces and region scans).
+"""Closed-loop gains and eigenvalues at many states at once, in NumPy (for surfaces and region
+scans). :func:`sdrekit.riccati.care_batch` solves the same equations compiled with numba, faster
+but with a compile on first use; this module needs nothing beyond NumPy.
 
 Three methods, all returning the stabilizing gain ``K`` and closed-loop eigenvalues ``E``:
 
@@ -24,13 +26,13 @@ import numpy as np
 from ..exceptions import RiccatiError
 from ..riccati import care
 
-__all__ = ["BatchCARE", "care_batch", "sort_eigenvalues"]
+__all__ = ["ClosedLoopBatch", "closed_loop_batch", "sort_eigenvalues"]
 
 _METHODS = ("auto", "closed-form", "hamiltonian", "loop")
 
 
 @dataclass(frozen=True)
-class BatchCARE:
+class ClosedLoopBatch:
     """Gains and closed-loop eigenvalues at N states.
 
     Attributes
@@ -135,7 +137,7 @@ def _hamiltonian(A, B, Q, Rinv):
     return K, sort_eigenvalues(E), reliable
 
 
-def care_batch(A, B, Q, R, *, method: str = "auto") -> BatchCARE:
+def closed_loop_batch(A, B, Q, R, *, method: str = "auto") -> ClosedLoopBatch:
     """Solve the CARE at every point of a batch.
 
     Parameters
@@ -148,7 +150,7 @@ def care_batch(A, B, Q, R, *, method: str = "auto") -> BatchCARE:
 
     Returns
     -------
-    BatchCARE
+    ClosedLoopBatch
     """
     if method not in _METHODS:
         raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
@@ -193,4 +195,4 @@ def care_batch(A, B, Q, R, *, method: str = "auto") -> BatchCARE:
         K[i] = Ki
         E[i] = sort_eigenvalues(np.linalg.eigvals(A[i] - B[i] @ Ki)[None, :])[0]
         used[i] = "loop"
-    return BatchCARE(K, E, used != "failed", used, reasons)
+    return ClosedLoopBatch(K, E, used != "failed", used, reasons)
