@@ -11,7 +11,22 @@ from .._validation import check_finite
 from ..exceptions import ModelError
 from .singular import NUMPY_FUNCTIONS, desingularize
 
-__all__ = ["CompiledMatrix"]
+__all__ = ["CompiledMatrix", "parameter_values"]
+
+
+def parameter_values(name: str, parameters: Mapping, params=None) -> list:
+    """Values of ``parameters`` (symbol -> default or None) in order, overridden by ``params``
+    (keyed by symbol or name); raises ``ModelError`` naming unknown or missing ones."""
+    values = dict(zip(map(str, parameters), parameters.values(), strict=True))
+    for key, val in (params or {}).items():
+        if str(key) not in values:
+            raise ModelError(f"{name}: unknown parameter {key!r}; known: {list(values)}")
+        values[str(key)] = float(val)
+    missing = [k for k, v in values.items() if v is None]
+    if missing:
+        raise ModelError(f"{name}: parameters {missing} have no value; pass "
+                         "params={...} or give them values in the System")
+    return list(values.values())
 
 
 class CompiledMatrix:
@@ -39,23 +54,13 @@ class CompiledMatrix:
         args = list(self.variables) + list(self.parameters)
         self._fn = sp.lambdify(args, list(self.safe_expr), modules=[NUMPY_FUNCTIONS, "numpy"],
                                cse=True)
-        self._default = [self.parameters[p] for p in self.parameters]
-        self._by_name = {str(p): i for i, p in enumerate(self.parameters)}
+        self._default = list(self.parameters.values())
+        self._all_given = None not in self._default
 
     def _param_values(self, params) -> list:
-        values = list(self._default)
-        if params:
-            for key, val in params.items():
-                idx = self._by_name.get(str(key))
-                if idx is None:
-                    raise ModelError(f"{self.name}: unknown parameter {key!r}; "
-                                     f"known: {list(self._by_name)}")
-                values[idx] = float(val)
-        missing = [str(p) for p, v in zip(self.parameters, values, strict=False) if v is None]
-        if missing:
-            raise ModelError(f"{self.name}: parameters {missing} have no value; pass "
-                             "params={...} or give them values in the System")
-        return values
+        if not params and self._all_given:
+            return self._default
+        return parameter_values(self.name, self.parameters, params)
 
     def __call__(self, x, params=None) -> np.ndarray:
         """Evaluate at one point ``x`` of shape (len(variables),)."""

@@ -22,6 +22,7 @@ import numpy as np
 
 from .._validation import as_vector
 from ..exceptions import ModelError
+from .compile import parameter_values
 
 __all__ = ["CompiledSDC", "cache_dir"]
 
@@ -92,10 +93,8 @@ class CompiledSDC:
         self.addresses = {f: getattr(module, f).address
                           for f in ("A", "B", "C", "rhs") if hasattr(module, f)}
         self.module = module
-        self._symbols = tuple(self.system.parameters)
-        self._default = [self.system.parameters[s] for s in self._symbols]
-        self._by_name = {str(s): i for i, s in enumerate(self._symbols)}
-        self._p_default = self._resolve(None) if None not in self._default else None
+        given = None not in self.system.parameters.values()
+        self._p_default = self._resolve(None) if given else None
         from .._jit.evaluate import evaluate, evaluate_batch
 
         self._eval, self._eval_batch = evaluate, evaluate_batch
@@ -106,18 +105,7 @@ class CompiledSDC:
         return getattr(self.sdc, name)
 
     def _resolve(self, params) -> np.ndarray:
-        values = list(self._default)
-        for key, val in (params or {}).items():
-            idx = self._by_name.get(str(key))
-            if idx is None:
-                raise ModelError(f"{self.name}: unknown parameter {key!r}; known: "
-                                 f"{list(self._by_name)}")
-            values[idx] = float(val)
-        missing = [str(s) for s, v in zip(self._symbols, values, strict=True) if v is None]
-        if missing:
-            raise ModelError(f"{self.name}: parameters {missing} have no value; pass "
-                             "params={...} or give them values in the System")
-        return np.array(values, dtype=float)
+        return np.array(parameter_values(self.name, self.system.parameters, params), dtype=float)
 
     def param_vector(self, params=None) -> np.ndarray:
         """The parameter values in the order the compiled functions take them."""
