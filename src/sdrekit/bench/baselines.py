@@ -19,8 +19,9 @@ def _lambdified(sdc):
     # which the benchmark states avoid); CSE as in sdrekit's own NumPy backend
     states = sdc.system.states
     n, m = sdc.n, sdc.m
-    fA = sp.lambdify(states, sdc.A_expr, modules="numpy", cse=True)
-    fB = sp.lambdify(states, sdc.B_expr, modules="numpy", cse=True)
+    values = sdc.system.parameters  # physical parameters at their values, as a user would
+    fA = sp.lambdify(states, sdc.A_expr.subs(values), modules="numpy", cse=True)
+    fB = sp.lambdify(states, sdc.B_expr.subs(values), modules="numpy", cse=True)
     return (lambda x: np.asarray(fA(*x), dtype=float).reshape(n, n),
             lambda x: np.asarray(fB(*x), dtype=float).reshape(n, m))
 

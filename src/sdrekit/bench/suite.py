@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import LQR, SDRE, simulate
+from .. import LQR, METSDRE, SDRE, simulate
 from ..estimation import SDCKalmanFilter
 from ..riccati import care_batch
 from .baselines import control_available, control_step, lambdify_step
@@ -112,16 +112,12 @@ def _per_step(result, group, sdc, Q, R, states, *, slow_states, kf=False, extras
         add("SDRE fused DARE zoh 1 kHz (auto)", SDRE(fast, Q, R, dt=1e-3),
             note="Hewer from the previous step")
         x0 = np.zeros(n)
-        lqr = LQR(fast.A(x0), fast.B(x0), Q, R)
-        add("LQR", lqr)
-        inner = SDRE(fast, Q, R)
-        zone = np.deg2rad(4.0)
-
-        def met(x):
-            return lqr(x) if abs(x[2]) < zone else inner(x)
-
-        add("MET-SDRE (emulated: LQR inside |phi| < 4 deg)", met,
-            note="controllers/met_sdre.py is another issue; this is LQR-or-fused-SDRE")
+        add("LQR", LQR(fast.A(x0), fast.B(x0), Q, R))
+        add("MET-SDRE (LQR inside |phi| < 4 deg)", METSDRE(SDRE(fast, Q, R)),
+            note="sk.METSDRE on the fused SDRE")
+        c_row = _generated_c(group, sdc, Q, R, states)
+        if c_row is not None:
+            rows[c_row.name] = c_row
         fp = SDRE(sdc, Q, R, dt=1e-3, solver="fixed-point", iterations=(100, 20))
         exact = SDRE(fast, Q, R, dt=1e-3)
         errs = []
@@ -150,6 +146,9 @@ def _per_step(result, group, sdc, Q, R, states, *, slow_states, kf=False, extras
     for name, row in rows.items():
         if name == base.name:
             result.add(row)
+        elif row.timing is None:  # the generated C, timed inside C
+            result.add(Row(row.group, row.name, row.n, None, row.value, row.unit,
+                           base.timing.median / row.value, base.name, row.note))
         elif name.startswith("SDC-KF step fused"):
             result.add(_ratio(rows["SDC-KF step (NumPy model)"], row))
         elif name.startswith("SDC-KF"):
@@ -157,6 +156,27 @@ def _per_step(result, group, sdc, Q, R, states, *, slow_states, kf=False, extras
         else:
             result.add(_ratio(base, row))
     return rows
+
+
+def _generated_c(group, sdc, Q, R, states):
+    """The generated C SDRE step (sk.codegen, Newton-Kleinman), timed inside C on the same
+    states; None when no C compiler is on the PATH."""
+    import shutil
+
+    if shutil.which("gcc") is None and shutil.which("cc") is None:
+        return None
+    import tempfile
+
+    from ..codegen import generate_c
+    from ..codegen.bench import time_c_steps
+
+    with tempfile.TemporaryDirectory(prefix="sdrekit-bench-c-") as work:
+        gen = generate_c(SDRE(sdc, Q, R), f"{work}/src", prefix="bench_sdre")
+        timed = time_c_steps(gen, np.array(states), repeats=50, workdir=f"{work}/build")
+    its = timed["iterations"]
+    return Row(group, "generated C SDRE step (double, gcc -O2)", sdc.n,
+               value=timed["ns_median"] / 1e3, unit="us",
+               note=f"Newton iterations per step: mean {its.mean():.1f}, max {its.max()}")
 
 
 def _grid(sdc, index_a, index_b, span_a, span_b, N):
@@ -295,6 +315,10 @@ def run_bench(*, quick: bool = False, cold: bool = True, progress=None) -> Bench
     T.append(Target("SDRE step n=4, public API, median", step4, 6.0, "us", step4 <= 6.0))
     T.append(Target("SDRE step n=4 vs lambdify + SciPy", ratio4, 80.0, "x", ratio4 >= 80.0))
     T.append(Target("SDRE step n=5, public API, median", step5, 8.0, "us", step5 <= 8.0))
+    c_name = "generated C SDRE step (double, gcc -O2)"
+    if c_name in rows4:
+        c_step = rows4[c_name].value
+        T.append(Target("generated C SDRE step n=4", c_step, 2.0, "us", c_step <= 2.0))
     T.append(Target("batch CARE n=2", rate2, 1e6, "1/s", rate2 >= 1e6))
     T.append(Target("batch CARE n=4", rate4, 3e5, "1/s", rate4 >= 3e5))
     if not quick:
