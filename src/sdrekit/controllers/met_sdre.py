@@ -133,5 +133,6 @@ class METSDRE(Controller):
             self.zone_steps += 1
             return -self.K0 @ x, StepInfo("ok", self.K0, "lqr-zone")
         self.sdre_steps += 1
-        K, _, _, status, path, message = self.sdre.solution(x)
-        return -K @ x, StepInfo(status, K, path, message)
+        self.sdre(x)  # the SDRE's own step (one compiled call on a compiled model)
+        info = self.sdre.last
+        return -info.K @ x, StepInfo(info.status, info.K, info.path, info.message)
