@@ -22,15 +22,12 @@ class _Removable(sp.Function):
 
     nargs = 1
     limit_at_zero = sp.Integer(1)
+    numerator: staticmethod  # a -> the numerator expression, set by each subclass
 
     @classmethod
     def eval(cls, a):
         if a.is_zero:
             return cls.limit_at_zero
-
-    @classmethod
-    def numerator(cls, a):  # pragma: no cover - overridden
-        raise NotImplementedError
 
     def _eval_rewrite_as_elementary(self, a, **kwargs):
         return self.numerator(a) / a
