@@ -48,7 +48,7 @@ def diagnose(A, B, Q, *, discrete: bool) -> str:
 _STABILITY_MARGIN = 1e-8
 
 
-def _strictly_stable(eigs: np.ndarray, *, discrete: bool) -> bool:
+def strictly_stable(eigs: np.ndarray, *, discrete: bool) -> bool:
     """Closed-loop eigenvalues clear of the stability boundary by a relative margin: a pole
     within 1e-8 of it means the "stabilizing" solution is numerically infinite."""
     if discrete:
@@ -57,7 +57,7 @@ def _strictly_stable(eigs: np.ndarray, *, discrete: bool) -> bool:
     return bool(np.max(eigs.real) < -_STABILITY_MARGIN * scale)
 
 
-def _relative_residual(X, A, B, Q, R, *, discrete: bool) -> float:
+def relative_residual(X, A, B, Q, R, *, discrete: bool) -> float:
     res = residual(X, A, B, Q, R, discrete=discrete)
     XB = X @ B
     quad = XB @ np.linalg.solve(R + (B.T @ XB if discrete else 0.0), XB.T)
@@ -73,16 +73,23 @@ def gain(X, A, B, R, *, discrete: bool) -> np.ndarray:
     return np.linalg.solve(R, B.T @ X)
 
 
+def lyapunov_update(K, A, B, Q, R, *, discrete: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The Newton-Kleinman (continuous) or Hewer (discrete) update for the gain ``K``: the
+    solution of the closed loop's Lyapunov (Stein) equation with ``W = Q + K'RK``; returns
+    ``(X, W)``."""
+    Ac = A - B @ K
+    W = Q + K.T @ R @ K
+    if discrete:
+        new = sla.solve_discrete_lyapunov(Ac.T, W)
+    else:
+        new = sla.solve_continuous_lyapunov(Ac.T, -W)
+    return 0.5 * (new + new.T), W
+
+
 def _newton_step(X, A, B, Q, R, *, discrete: bool) -> np.ndarray:
     """One Newton-Kleinman (continuous) or Hewer (discrete) step from a stabilizing X."""
-    K = gain(X, A, B, R, discrete=discrete)
-    Ac = A - B @ K
-    rhs = Q + K.T @ R @ K
-    if discrete:
-        new = sla.solve_discrete_lyapunov(Ac.T, rhs)
-    else:
-        new = sla.solve_continuous_lyapunov(Ac.T, -rhs)
-    return 0.5 * (new + new.T)
+    return lyapunov_update(gain(X, A, B, R, discrete=discrete), A, B, Q, R,
+                           discrete=discrete)[0]
 
 
 def check_solution(X, A, B, Q, R, *, discrete: bool, residual_tol: float | None = None,
@@ -96,9 +103,9 @@ def check_solution(X, A, B, Q, R, *, discrete: bool, residual_tol: float | None 
             raise RiccatiError("no stabilizing solution: " + diagnose(A, B, Q, discrete=discrete))
         K = gain(X, A, B, R, discrete=discrete)
         closed = np.linalg.eigvals(A - B @ K)
-        if not _strictly_stable(closed, discrete=discrete):
+        if not strictly_stable(closed, discrete=discrete):
             raise RiccatiError("no stabilizing solution: " + diagnose(A, B, Q, discrete=discrete))
-        rel = _relative_residual(X, A, B, Q, R, discrete=discrete)
+        rel = relative_residual(X, A, B, Q, R, discrete=discrete)
         if rel <= tol:
             return X, K, closed
         if attempt < refinements:

@@ -16,9 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
-from ._checks import validate
+from ._checks import gain, lyapunov_update, relative_residual, strictly_stable, validate
 from .schur import care, dare
 
 __all__ = ["care_newton", "dare_newton", "NewtonSolver", "NewtonInfo", "KRONECKER_MAX_N",
@@ -216,17 +215,8 @@ def _newton_scipy(A, B, Q, R, X0, discrete, rtol, maxiter):
     X = 0.5 * (X0 + X0.T)
     prev = np.inf
     for it in range(maxiter + 1):
-        if discrete:
-            K = np.linalg.solve(R + B.T @ X @ B, B.T @ X @ A)
-            res = A.T @ X @ A - X - (B.T @ X @ A).T @ K + Q
-            scale = (np.linalg.norm(Q) + np.linalg.norm(A.T @ X @ A) + np.linalg.norm(X)
-                     + np.linalg.norm((B.T @ X @ A).T @ K))
-        else:
-            K = np.linalg.solve(R, B.T @ X)
-            XGX = X @ B @ K
-            res = A.T @ X + X @ A - XGX + Q
-            scale = np.linalg.norm(Q) + 2 * np.linalg.norm(A.T @ X) + np.linalg.norm(XGX)
-        rel = np.linalg.norm(res) / max(scale, 1e-300)
+        K = gain(X, A, B, R, discrete=discrete)
+        rel = relative_residual(X, A, B, Q, R, discrete=discrete)
         if not np.isfinite(rel):
             return None
         if rel <= rtol or (it > 0 and rel <= 1e-12 and rel > 0.25 * prev):
@@ -234,19 +224,10 @@ def _newton_scipy(A, B, Q, R, X0, discrete, rtol, maxiter):
         if it == maxiter:
             return None
         prev = rel
-        Ac = A - B @ K
-        W = Q + K.T @ R @ K
-        if discrete:
-            new = sla.solve_discrete_lyapunov(Ac.T, W)
-        else:
-            new = sla.solve_continuous_lyapunov(Ac.T, -W)
-        X = 0.5 * (new + new.T)
+        X, W = lyapunov_update(K, A, B, Q, R, discrete=discrete)
         if it == 0 and _is_pd(W) and not _is_pd(X):
             return None  # W > 0 but X is not: the warm gain does not stabilize
-    Ac = A - B @ K
-    radius = np.max(np.abs(np.linalg.eigvals(Ac))) if discrete else None
-    stable = radius < 1 if discrete else np.max(np.linalg.eigvals(Ac).real) < 0
-    if not stable:
+    if not strictly_stable(np.linalg.eigvals(A - B @ K), discrete=discrete):
         return None
     return X, K, NewtonInfo("hewer" if discrete else "newton", it, float(rel))
 
