@@ -38,6 +38,7 @@ SWEEP_STATUS = ("completed", "converged", "diverged", "outside", "failed")
 for ``dwell`` seconds; ``|x|`` passed ``divergence_bound``; a state left ``bounds``; a Riccati
 failure under ``on_failure="raise"`` (the reason is in ``failure``)."""
 _TASK_SECONDS = 1.0
+_TASKS_PER_THREAD = 4
 
 
 def _state_names(model, n):
@@ -331,7 +332,8 @@ class _LocalRunner:
         self.plan = plan
         self.threads = numba.get_num_threads()
 
-    def target_chunk(self, seconds_per_trajectory):
+    def target_chunk(self, seconds_per_trajectory, remaining):
+        """Trajectories per chunk: about ``_TASK_SECONDS`` of all threads' work."""
         return int(np.clip(_TASK_SECONDS * self.threads / seconds_per_trajectory, self.threads,
                            8192))
 
@@ -348,13 +350,17 @@ class _DaskRunner:
     def __init__(self, client, plan):
         self.client, self.plan = client, plan
 
-    def target_chunk(self, seconds_per_trajectory):
-        return int(np.clip(_TASK_SECONDS / seconds_per_trajectory, 1, 8192))
+    def target_chunk(self, seconds_per_trajectory, remaining):
+        """Trajectories per task: about ``_TASK_SECONDS`` of one worker thread's work, and no
+        more than a quarter of an even share per thread, so that the last tasks balance."""
+        threads = max(1, sum(self.client.nthreads().values()))
+        share = int(np.ceil(remaining / (_TASKS_PER_THREAD * threads)))
+        return int(np.clip(min(_TASK_SECONDS / seconds_per_trajectory, share), 1, 8192))
 
     def map(self, X0, P, pieces):
         from distributed import as_completed
 
-        plan = self.client.scatter(self.plan, broadcast=True)
+        plan = self.client.scatter(self.plan, broadcast=True, hash=False)
         futures = [self.client.submit(_task, plan, X0[a:b], P[a:b], a, b, pure=False)
                    for a, b in pieces]
         try:
@@ -392,10 +398,11 @@ def _execute(runner, X0, P, todo, chunk_size, progress, results, store):
             t0 = time.perf_counter()
             for a, b, res in _LocalRunner(runner.plan).map(X0, P, [pilot]):
                 _done(results, store, bar, a, b, res)
-            per = (time.perf_counter() - t0) / (pilot[1] - pilot[0])
+            # one thread's seconds per trajectory (the pilot ran on all of this machine's)
+            per = (time.perf_counter() - t0) * numba.get_num_threads() / (pilot[1] - pilot[0])
             todo = todo.copy()
             todo[pilot[0]:pilot[1]] = False
-            chunk_size = runner.target_chunk(max(per, 1e-6))
+            chunk_size = runner.target_chunk(max(per, 1e-6), int(todo.sum()))
         for a, b, res in runner.map(X0, P, _pieces(todo, int(chunk_size))):
             _done(results, store, bar, a, b, res)
     finally:
