@@ -71,9 +71,10 @@ def test_a_jump_the_warm_gain_cannot_follow(cart):
     np.testing.assert_allclose(ctrl(x), ref(x), rtol=1e-10)
     assert ctrl.last.path == "sign"
     ctrl(x + 1e-5)
-    ctrl(x + 2e-5)  # then an extrapolated warm start from the last two solutions
+    ctrl(x + 2e-5)
     np.testing.assert_allclose(ctrl(x + 3e-5), ref(x + 3e-5), rtol=1e-10)
-    assert ctrl.last.path == "newton" and ctrl.fused.work.iterations == 1
+    # the start 3 X - 3 Xp + Xpp from the last three solutions is already exact to rtol here
+    assert ctrl.last.path == "newton" and ctrl.fused.work.iterations == 0
 
 
 def test_failure_policies_in_the_fused_path(erdem_case):

@@ -111,8 +111,12 @@ def deviation_bound(bound: float, ord="fro"):
     return SimpleNamespace(bound=bound, ord=ord)
 
 
-TOL = {"double": 1e-9, "float": 1e-4}
-"""Agreement required between the generated C and the Python reference (issue 7)."""
+TOL = {"double": 1e-9, "float": 2e-4}
+"""Agreement required between the generated C and the Python reference (issue 7). In float the
+Newton step stops at a relative residual of ``ACCEPT = 5e-4`` once its correction is below
+``STEP = 2e-4`` (``sdrekit._jit.algorithm``), which leaves the gain about 1e-4 from the double
+solution: the start decides which iterate is accepted (the random n = 5 closed loop: 8.5e-5
+from ``2 P - Pp``, 1.06e-4 from ``3 P - 3 Pp + Ppp``)."""
 
 
 def rel_err(a, b) -> float:

@@ -32,6 +32,6 @@ def record(iws, status, warm, iterations):
     """Store the iteration count and the warm-start level after a solve."""
     iws[I_ITER] = int(iterations)
     if status == _WARM:
-        iws[I_WARM] = min(warm + 1, 2)  # a continued sequence: extrapolate from the next step
+        iws[I_WARM] = min(warm + 1, 3)  # a continued sequence: extrapolate from the next step
     elif status > _WARM:
         iws[I_WARM] = 1                 # a direct solve: the previous solution may be far

@@ -44,7 +44,9 @@ Certificate (valid for ``Q >= 0``)
     ``CHOLESKY_MARGIN n max(diag)``.
 
 Starts, in order (each an attempt with its own ``maxiter`` budget)
-    1. ``2 X - Xp`` (extrapolation of the last two solutions), when the warm level is 2;
+    1. the extrapolation of the last solutions: ``3 X - 3 Xp + Xpp`` when the warm level is 3
+       (error third order in the change of the problem: along a trajectory sampled at 1 kHz
+       one Newton step then reaches rounding level), ``2 X - Xp`` when it is 2;
     2. the last solution ``X``, when the warm level is >= 1;
     3. a direct solve polished by the same Newton steps: the matrix sign function of the
        Hamiltonian (CARE; Newton iteration with Frobenius-norm scaling ``sqrt(||Z^-1|| / ||Z||)``
@@ -55,7 +57,7 @@ Starts, in order (each an attempt with its own ``maxiter`` budget)
        ``CLOSED_FORM_TOL``). A pivot at or below ``LU_TINY`` times the largest entry makes a
        matrix inverse (sign, doubling, closed form) fail.
     Status: ``WARM`` for 1-2, ``DIRECT`` for 3, ``CLOSED_FORM``. The warm level becomes
-    ``min(level + 1, 2)`` after ``WARM``, 1 after any other success, and is kept on failure
+    ``min(level + 1, 3)`` after ``WARM``, 1 after any other success, and is kept on failure
     (the solution is then unchanged).
 
 Budget

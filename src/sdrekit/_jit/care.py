@@ -2,8 +2,8 @@
 by the rules of :mod:`.algorithm` (the note shared with the generated C).
 
 ``care_solve`` uses the closed form of :mod:`.care2` for two states and one input; otherwise it
-tries Newton-Kleinman from the extrapolation ``2 X - Xp`` of the last two solutions (one Newton
-step along a smooth sequence), then from the last solution, and when neither gives a certified
+tries Newton-Kleinman from the extrapolation of the last solutions (``3 X - 3 Xp + Xpp``: one
+Newton step along a smooth sequence), then from the last solution, and when neither gives a certified
 result, a direct solve by the matrix sign function of the Hamiltonian polished by Newton steps.
 Every result it accepts has a relative residual below ``rtol`` (or, once the Newton correction is
 at rounding level, below ``ACCEPT``) and a certificate that ``A - G X`` is Hurwitz: Cholesky
@@ -229,25 +229,37 @@ def sign_care(A, G, Q, X, tol, maxiter, fs, iscr):
 
 
 @leaf
-def extrapolate(X, Xp, Xw):
-    """``Xw = 2 X - Xp``: the next solution predicted from the last two (a smooth sequence of
-    problems makes its error second order, so one Newton step finishes it)."""
+def extrapolate(X, Xp, Xpp, warm, Xw):
+    """The next solution predicted from the last ones along a smooth sequence of problems:
+    ``Xw = 3 X - 3 Xp + Xpp`` (``warm >= 3``, error third order in the step) or ``2 X - Xp``
+    (``warm == 2``, second order), so that one Newton step finishes it."""
     n = X.shape[0]
     for i in range(n):
         for j in range(n):
-            Xw[i, j] = 2.0 * X[i, j] - Xp[i, j]
+            if warm >= 3:
+                Xw[i, j] = 3.0 * (X[i, j] - Xp[i, j]) + Xpp[i, j]
+            else:
+                Xw[i, j] = 2.0 * X[i, j] - Xp[i, j]
+
+
+@leaf
+def shift(Xw, X, Xp, Xpp):
+    """Accept ``Xw``: ``Xpp <- Xp <- X <- Xw``."""
+    copy(Xp, Xpp)
+    copy(X, Xp)
+    copy(Xw, X)
 
 
 @kernel
-def care_solve(A, B, Q, R, X, Xp, K, warm, maxiter, rtol, out, fs, iscr):
+def care_solve(A, B, Q, R, X, Xp, Xpp, K, warm, maxiter, rtol, out, fs, iscr):
     """Solve the CARE into ``X`` and ``K = R^-1 B'X``.
 
     Parameters
     ----------
-    X, Xp : (n, n)
-        In: the last and the previous solutions, the warm start when ``warm >= 1``
-        (``warm >= 2``: Newton starts from the extrapolation ``2 X - Xp`` first). Out: the
-        solution in ``X`` and the last one in ``Xp``; unchanged when the status is negative.
+    X, Xp, Xpp : (n, n)
+        In: the last three solutions, the warm start when ``warm >= 1`` (``warm >= 2``: Newton
+        starts from their extrapolation first, see :func:`extrapolate`). Out: the solution in
+        ``X``, the older ones shifted; unchanged when the status is negative.
     out : (2,) float array
         Lyapunov solves done and final relative residual.
     fs, iscr : float and int scratch (see :func:`scratch_size`).
@@ -278,7 +290,7 @@ def care_solve(A, B, Q, R, X, Xp, K, warm, maxiter, rtol, out, fs, iscr):
             if attempt == 0:
                 if warm < 2:
                     continue
-                extrapolate(X, Xp, Xw)
+                extrapolate(X, Xp, Xpp, warm, Xw)
             elif attempt == 1:
                 if warm < 1:
                     continue
@@ -293,8 +305,7 @@ def care_solve(A, B, Q, R, X, Xp, K, warm, maxiter, rtol, out, fs, iscr):
                 break
     if status < 0:
         return status
-    copy(X, Xp)
-    copy(Xw, X)
+    shift(Xw, X, Xp, Xpp)
     matmul(RinvBt, X, K)
     return status
 

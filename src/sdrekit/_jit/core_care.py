@@ -25,6 +25,7 @@ from .layout import (
     O_R,
     O_X,
     O_XP,
+    O_XPP,
 )
 
 
@@ -40,6 +41,7 @@ def riccati_care(wsp, iwsp):
     status = care_solve(block(ws, iws, O_A, n, n), block(ws, iws, O_B, n, m),
                         block(ws, iws, O_Q, n, n), block(ws, iws, O_R, m, m),
                         block(ws, iws, O_X, n, n), block(ws, iws, O_XP, n, n),
+                        block(ws, iws, O_XPP, n, n),
                         block(ws, iws, O_K, m, n), warm, iws[I_MAXITER], ws[F_RTOL], out, fs,
                         iscr)
     record(iws, status, warm, out[0])

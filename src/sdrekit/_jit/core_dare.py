@@ -32,6 +32,7 @@ from .layout import (
     O_R,
     O_X,
     O_XP,
+    O_XPP,
 )
 
 
@@ -52,6 +53,7 @@ def riccati_dare(wsp, iwsp):
             return DISC_FAILED
     status = dare_solve(Ad, Bd, block(ws, iws, O_Q, n, n), block(ws, iws, O_R, m, m),
                         block(ws, iws, O_X, n, n), block(ws, iws, O_XP, n, n),
+                        block(ws, iws, O_XPP, n, n),
                         block(ws, iws, O_K, m, n), warm, iws[I_MAXITER], ws[F_RTOL], out, fs,
                         iscr)
     record(iws, status, warm, out[0])

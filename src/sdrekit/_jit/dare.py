@@ -28,6 +28,7 @@ from .care import (
     STEP,
     extrapolate,
     input_weight,
+    shift,
 )
 from .linalg import (
     add,
@@ -235,7 +236,7 @@ def sda_dare(A, G, Q, X, tol, maxiter, fs, iscr):
 
 
 @kernel
-def dare_solve(A, B, Q, R, X, Xp, K, warm, maxiter, rtol, out, fs, iscr):
+def dare_solve(A, B, Q, R, X, Xp, Xpp, K, warm, maxiter, rtol, out, fs, iscr):
     """Solve the DARE into ``X`` and ``K``; warm starts, ``out`` and status as
     :func:`~sdrekit._jit.care.care_solve` (0 Hewer from the warm start, 1 SDA + Hewer)."""
     n, m = B.shape
@@ -251,7 +252,7 @@ def dare_solve(A, B, Q, R, X, Xp, K, warm, maxiter, rtol, out, fs, iscr):
         if attempt == 0:
             if warm < 2:
                 continue
-            extrapolate(X, Xp, Xw)
+            extrapolate(X, Xp, Xpp, warm, Xw)
         elif attempt == 1:
             if warm < 1:
                 continue
@@ -269,8 +270,7 @@ def dare_solve(A, B, Q, R, X, Xp, K, warm, maxiter, rtol, out, fs, iscr):
             break
     if status < 0:
         return status
-    copy(X, Xp)
-    copy(Xw, X)
+    shift(Xw, X, Xp, Xpp)
     copy(Kw, K)
     return status
 

@@ -15,15 +15,16 @@ from .status import Status
 I_N, I_M, I_NP, I_WS_SIZE = 0, 1, 2, 3
 I_DISCRETE, I_METHOD = 4, 5            # METHOD: 0 Ad, Bd given; 1 Euler; 2 zero-order hold
 I_EVAL, I_ADDR_A, I_ADDR_B, I_ADDR_SOLVER = 6, 7, 8, 9
-I_WARM, I_MAXITER, I_SATURATE = 10, 11, 12  # WARM: solutions kept (0, 1 = X, 2 = X and Xp)
+I_WARM, I_MAXITER, I_SATURATE = 10, 11, 12  # WARM: solutions kept (0; 1 X; 2 X, Xp; 3 X, Xp, Xpp)
 I_ITER, I_SATURATED = 13, 14           # outputs
 I_IWS_SIZE, I_ISCRATCH = 15, 16        # total length of iws, offset of its int scratch
 I_QMODE = 17                           # 0: Q given; 1: Q(x) = inverse Gramian of A(x) (5.12)
                                        # 2: Q(x) generated (I_ADDR_Q)
 I_ZONE, I_ZONE_INDEX = 18, 19          # MET-SDRE zone: 0 none, 1 |x[I_ZONE_INDEX]| < bound
 I_OFF = 20                             # offsets of the float blocks, in BLOCKS order
-BLOCKS = ("p", "Q", "R", "lo", "hi", "X", "Xp", "K", "u", "A", "B", "Ad", "Bd", "K0", "scratch")
-(O_P, O_Q, O_R, O_LO, O_HI, O_X, O_XP, O_K, O_U, O_A, O_B, O_AD, O_BD, O_K0,
+BLOCKS = ("p", "Q", "R", "lo", "hi", "X", "Xp", "Xpp", "K", "u", "A", "B", "Ad", "Bd", "K0",
+          "scratch")
+(O_P, O_Q, O_R, O_LO, O_HI, O_X, O_XP, O_XPP, O_K, O_U, O_A, O_B, O_AD, O_BD, O_K0,
  O_SCRATCH) = range(I_OFF, I_OFF + len(BLOCKS))
 I_SIZE = I_OFF + len(BLOCKS)           # the weight slots follow, then the int scratch
 # state-dependent weights of the SDRE step (read by it alone, so no other kernel's cache goes
@@ -47,5 +48,5 @@ LINEAR_ZONE = int(Status.LINEAR_ZONE)
 def block_shapes(n: int, m: int, n_params: int, scratch: int) -> dict:
     """Shape of each float block of :data:`BLOCKS`."""
     return {"p": (n_params,), "Q": (n, n), "R": (m, m), "lo": (m,), "hi": (m,), "X": (n, n),
-            "Xp": (n, n), "K": (m, n), "u": (m,), "A": (n, n), "B": (n, m), "Ad": (n, n),
-            "Bd": (n, m), "K0": (m, n), "scratch": (scratch,)}
+            "Xp": (n, n), "Xpp": (n, n), "K": (m, n), "u": (m,), "A": (n, n), "B": (n, m),
+            "Ad": (n, n), "Bd": (n, m), "K0": (m, n), "scratch": (scratch,)}

@@ -77,11 +77,13 @@ def fields(design: Design) -> list[Field]:
         out = [Field("P", "real", n * n, "Riccati solution of the last good step (the warm "
                                          "start)"),
                Field("Pp", "real", n * n, "the solution before it (extrapolated warm start)"),
+               Field("Ppp", "real", n * n, "the solution before Pp"),
                Field("K", "real", m * n, "the last good gain (M x N), held on failure"),
                Field("status", "int", 1, "flags of the last step"),
                Field("solve", "int", 1, "SOLVE_* status of the last Riccati solve"),
                Field("iterations", "int", 1, "Lyapunov solves in the last step"),
-               Field("warm", "int", 1, "solutions usable as warm starts (1: P, 2: P and Pp)")]
+               Field("warm", "int", 1, "solutions usable as warm starts (1: P; 2: P, Pp; "
+                                       "3: P, Pp, Ppp)")]
         scratch = [("a", n * n), ("b", n * m), ("g", n * n), ("xw", n * n), ("xc", n * n),
                    ("atx", n * n), ("gx", n * n), ("xgx", n * n), ("ac", n * n), ("w", n * n),
                    ("nk", n * n), ("chk", n * n), ("kw", m * n)]

@@ -19,7 +19,8 @@ compiled step (`sdrekit._jit.algorithm`):
 
 until the relative residual is below NEWTON_TOL (or below NEWTON_ACCEPT once the correction is
 below NEWTON_STEP: the rounding level), at most NEWTON_MAX_ITER corrections per start. Starts:
-`2 P - Pp` (the last two solutions extrapolated), the last P, then a direct solve by the matrix
+`3 P - 3 Pp + Ppp` (the last three solutions extrapolated; `2 P - Pp` while only two exist), the
+last P, then a direct solve by the matrix
 sign function of the Hamiltonian (flag COLD_START); for N = 2, M = 1 the closed form first. Each
 Lyapunov equation is the N(N+1)/2 symmetric Kronecker system, LU with partial pivoting. The
 result is certified (valid for Q >= 0): `P > 0` and `-(Ac'P + P Ac) > 0` by Cholesky, or the
@@ -37,8 +38,8 @@ until the relative residual is below NEWTON_TOL (or below NEWTON_ACCEPT once the
 below NEWTON_STEP) and, after at least one correction, the estimated relative forward error
 `cond max(res, EPS)` is below FORWARD (`cond` = relative correction / relative residual of the
 last correction: the residual's scale `||Ad'P Ad||` can be far above `||P||`), at most
-NEWTON_MAX_ITER corrections per start. Starts: `2 P - Pp`, the last P, then structure-preserving
-doubling (flag COLD_START). Each Stein equation is the N(N+1)/2
+NEWTON_MAX_ITER corrections per start. Starts: `3 P - 3 Pp + Ppp` (or `2 P - Pp`), the last P,
+then structure-preserving doubling (flag COLD_START). Each Stein equation is the N(N+1)/2
 symmetric Kronecker system. Certificate (Q >= 0): `P > 0` and `P - Ac'P Ac > 0`, or the solution
 of `Ac'Y Ac - Y = -I` is `> 0`. Then `u = -K x`.""",
     "fixed-point": """The model is discretized by Euler, `Ad = I + DT A(x)`, `Bd = DT B(x)` (thesis

@@ -55,12 +55,14 @@ static void symmetrize(real a[N * N])
     }
 }
 
-/* The first Newton start: xw = 2 P - Pp, the next solution predicted from the last two. */
-static void extrapolate(const real p[N * N], const real pp[N * N], real xw[N * N])
+/* The first Newton start, the next solution predicted from the last ones: xw = 3 P - 3 Pp + Ppp
+ * (warm >= 3, error third order in the step) or 2 P - Pp (warm == 2). */
+static void extrapolate(const real p[N * N], const real pp[N * N], const real ppp[N * N],
+                        int warm, real xw[N * N])
 {
     int i;
     for (i = 0; i < N * N; ++i) {
-        xw[i] = 2 * p[i] - pp[i];
+        xw[i] = warm >= 3 ? 3 * (p[i] - pp[i]) + ppp[i] : 2 * p[i] - pp[i];
     }
 }
 

@@ -12,7 +12,8 @@
  *   residual's rounding alone is above it: NO_CONVERGENCE, the certified iterate is kept).
  *   Certificate (Q >= 0): P > 0 and P - Ac'P Ac > 0 (Cholesky with CHOLESKY_MARGIN), or the
  *   solution Y of Ac'Y Ac - Y = -I is > 0: then Ad - Bd K is Schur stable.
- *   Starts: 2 P - Pp (extrapolated), P (the last solution), then structure-preserving doubling
+ *   Starts: 3 P - 3 Pp + Ppp or 2 P - Pp (the last solutions extrapolated), P (the last
+ *   solution), then structure-preserving doubling
  *   (flag COLD_START). */
 
 /* K(x) into s->kw, Ad'X Ad into s->atx and quad = (Bd'X Ad)' K into s->xgx; returns the
@@ -163,8 +164,8 @@ static int sda_dare(@P@_t *s, const real q[N * N], real x[N * N])
 }
 
 /* The SDRE at x: Euler model, then the starts of the header comment in order. On success
- * s->P, s->Pp and s->K take the new solution, the previous one and the gain; on failure they
- * are left as they were. s->solve receives the @PU@_SOLVE_ status. */
+ * s->P, s->Pp, s->Ppp and s->K take the new solution, the previous ones and the gain; on failure
+ * they are left as they were. s->solve receives the @PU@_SOLVE_ status. */
 static int sdre_solve(@P@_t *s, const real x[N])
 {
     int attempt, candidate = 0, flags = 0, status = @PU@_SOLVE_NOT_STABILIZING;
@@ -176,7 +177,7 @@ static int sdre_solve(@P@_t *s, const real x[N])
             if (s->warm < 2) {
                 continue;
             }
-            extrapolate(s->P, s->Pp, s->xw);
+            extrapolate(s->P, s->Pp, s->Ppp, s->warm, s->xw);
         } else if (attempt == 1) {
             if (s->warm < 1) {
                 continue;
@@ -208,9 +209,10 @@ static int sdre_solve(@P@_t *s, const real x[N])
         ++s->failures;
         return flags | @PU@_FAILED;
     }
+    copy(s->Ppp, s->Pp, N * N);
     copy(s->Pp, s->P, N * N);
     copy(s->P, s->xw, N * N);
     copy(s->K, s->kw, M * N);
-    s->warm = status == @PU@_SOLVE_WARM ? (s->warm < 2 ? s->warm + 1 : 2) : 1;
+    s->warm = status == @PU@_SOLVE_WARM ? (s->warm < 3 ? s->warm + 1 : 3) : 1;
     return flags;
 }

@@ -7,7 +7,8 @@
  *   correction was <= NEWTON_STEP (rounding level); NEWTON_MAX_ITER corrections per start.
  *   Certificate (Q >= 0): P > 0 and -(Ac'P + P Ac) > 0 (Cholesky with CHOLESKY_MARGIN), or the
  *   solution Y of Ac'Y + Y Ac = -I is > 0: then A - B K is Hurwitz (Lyapunov's theorem).
- *   Starts: 2 P - Pp (extrapolated), P (the last solution), then the matrix sign function of
+ *   Starts: 3 P - 3 Pp + Ppp or 2 P - Pp (the last solutions extrapolated), P (the last
+ *   solution), then the matrix sign function of
  *   the Hamiltonian (flag COLD_START); for N = 2, M = 1 the closed form comes first. */
 
 /* K = R^-1 B' P */
@@ -188,8 +189,9 @@ static int sign_care(@P@_t *s, const real q[N * N], real x[N * N])
 }
 #undef N2
 
-/* The SDRE at x: the starts of the header comment in order. On success s->P, s->Pp and s->K
- * take the new solution, the previous one and the gain; on failure they are left as they were.
+/* The SDRE at x: the starts of the header comment in order. On success s->P, s->Pp, s->Ppp and
+ * s->K take the new solution, the previous ones and the gain; on failure they are left as they
+ * were.
  * s->solve receives the @PU@_SOLVE_ status. */
 static int sdre_solve(@P@_t *s, const real x[N])
 {
@@ -203,7 +205,7 @@ static int sdre_solve(@P@_t *s, const real x[N])
             if (s->warm < 2) {
                 continue;
             }
-            extrapolate(s->P, s->Pp, s->xw);
+            extrapolate(s->P, s->Pp, s->Ppp, s->warm, s->xw);
         } else if (attempt == 1) {
             if (s->warm < 1) {
                 continue;
@@ -230,9 +232,10 @@ static int sdre_solve(@P@_t *s, const real x[N])
         flags |= @PU@_NOT_CONVERGED;   /* the last certified iterate */
         copy(s->xw, s->xc, N * N);
     }
+    copy(s->Ppp, s->Pp, N * N);
     copy(s->Pp, s->P, N * N);
     copy(s->P, s->xw, N * N);
     gain_care(s->b, s->P, s->K);
-    s->warm = status == @PU@_SOLVE_WARM ? (s->warm < 2 ? s->warm + 1 : 2) : 1;
+    s->warm = status == @PU@_SOLVE_WARM ? (s->warm < 3 ? s->warm + 1 : 3) : 1;
     return flags;
 }
