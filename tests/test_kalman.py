@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import scipy.linalg as sla
+import sympy as sp
 
 import sdrekit as sk
 from sdrekit.estimation import KalmanFilter, SDCKalmanFilter, dlqe, predict, update
@@ -135,3 +136,15 @@ def test_sdc_filter_with_constant_model_equals_linear_filter():
 def test_sdc_filter_rejects_nonpositive_dt():
     with pytest.raises(ValueError, match="dt must be positive"):
         SDCKalmanFilter(_linear_sdc(), 0.0, np.eye(2), 1.0, [0, 0], np.eye(2))
+
+
+def test_sdc_filter_takes_a_sympy_process_noise_in_the_states():
+    sdc = _linear_sdc()
+    x1, _ = sdc.system.states
+    ys = np.sin(np.arange(40) * 0.2)
+    us = np.cos(np.arange(40) * 0.1)
+    expr = SDCKalmanFilter(sdc, 0.05, sp.diag(1e-3 * (1 + x1**2), 1e-3), 0.01, [0.1, 0.0],
+                           np.eye(2)).run(ys, us)
+    func = SDCKalmanFilter(sdc, 0.05, lambda x: np.diag([1e-3 * (1 + x[0]**2), 1e-3]), 0.01,
+                           [0.1, 0.0], np.eye(2)).run(ys, us)
+    np.testing.assert_allclose(expr, func, rtol=1e-12, atol=1e-15)

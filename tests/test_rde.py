@@ -127,3 +127,19 @@ def test_maneuver_reaches_the_origin_at_the_final_time(inverted_pendulum):
     assert end_fh < 2e-3
     assert end_fh < 0.1 * end_inf
     assert {i.path for i in fh.info} <= {"lyapunov", "rde", "terminal"}
+
+
+def test_sympy_weights_in_the_states_equal_the_callable(inverted_pendulum):
+    # a weight written as expressions in the System's states (as sk.SDRE accepts them)
+    th, _ = inverted_pendulum.system.states
+    expr = sk.FiniteHorizonSDRE(inverted_pendulum, sp.diag(1 + th**2, 1), 0.1, np.eye(2), 2.0)
+    func = sk.FiniteHorizonSDRE(inverted_pendulum, lambda x: np.diag([1 + x[0]**2, 1.0]), 0.1,
+                                np.eye(2), 2.0)
+    for c in (expr, func):
+        c.at_time(0.5)
+    K_expr, S_expr, _ = expr.gain([0.7, -0.2])
+    K_func, S_func, _ = func.gain([0.7, -0.2])
+    np.testing.assert_allclose(S_expr, S_func, rtol=1e-12)
+    np.testing.assert_allclose(K_expr, K_func, rtol=1e-12)
+    with pytest.raises(ValueError, match="may depend only on the states"):
+        sk.FiniteHorizonSDRE(inverted_pendulum, sp.diag(sp.Symbol("z"), 1), 0.1, np.eye(2), 2.0)

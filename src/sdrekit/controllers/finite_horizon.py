@@ -31,7 +31,7 @@ class FiniteHorizonSDRE(Controller):
     Parameters
     ----------
     sdc : SDC, CompiledSDC or any object with ``A(x)``, ``B(x)``, ``n``, ``m``
-    Q, R : arrays, callables ``x -> array`` or InverseGramian
+    Q, R : arrays, callables ``x -> array``, SymPy matrices in the states or InverseGramian
     F : (n, n) array
         Terminal weight, symmetric positive semidefinite.
     t_final : float
@@ -49,8 +49,9 @@ class FiniteHorizonSDRE(Controller):
         if not (np.isfinite(t_final) and t_final > 0):
             raise ValueError(f"t_final must be positive and finite, got {t_final}")
         self.sdc = sdc
-        self.Q = Weight("Q", Q, sdc.n, definite="semi")
-        self.R = Weight("R", R, sdc.m, definite="positive")
+        system = getattr(sdc, "system", None)  # expression weights are in its states
+        self.Q = Weight("Q", Q, sdc.n, definite="semi", system=system, params=params)
+        self.R = Weight("R", R, sdc.m, definite="positive", system=system, params=params)
         self.F = as_symmetric("F", F, sdc.n, definite="semi")
         self.t_final = float(t_final)
         self.params = params

@@ -165,7 +165,8 @@ class SDCKalmanFilter:
     sdc : SDC (or CompiledSDC) with ``C``
     dt : float
         Sample time.
-    Qd : array, callable ``x -> array`` or :class:`~sdrekit.InverseGramian`
+    Qd : array, callable ``x -> array``, SymPy matrix in the states or
+        :class:`~sdrekit.InverseGramian`
         Process noise (``InverseGramian`` gives the thesis's ``Qa`` (5.12) for a zero-row A).
     Rv : array
         Measurement noise (0 allowed, see :func:`update`).
@@ -188,7 +189,8 @@ class SDCKalmanFilter:
             raise ValueError(f"discretization must be 'zoh' or 'euler', got {discretization!r}")
         self.sdc, self.dt, self.discretization, self.params = sdc, dt, discretization, params
         n = sdc.n
-        self.Qd = Weight("Qd", Qd, n, definite="semi")
+        self.Qd = Weight("Qd", Qd, n, definite="semi", system=getattr(sdc, "system", None),
+                         params=params)
         self.Rv = as_symmetric("Rv", Rv, sdc.p, definite="semi")
         self._x0 = as_vector("x0", x0, n)
         self._P0 = as_symmetric("P0", P0, n, definite="semi")
