@@ -34,7 +34,7 @@ if __name__ == "__main__":
     wall, share = sb.roa_map_seconds(num, 2.0 if quick else 10.0)
     print(f"{num} x {num} map: {wall:.1f} s, {100 * share:.1f} % converged (target < 180 s "
           "for 121 x 121)")
-    one, two, ratio = sb.dask_speedup(16 if quick else 192, 0.2 if quick else 4.0)
+    one, two, ratio = sb.dask_speedup(16 if quick else 384, 0.2 if quick else 4.0)
     print(f"Dask LocalCluster: 1 worker {one:.2f} s, 2 workers {two:.2f} s: {ratio:.2f}x "
           "(target 1.6x)")
     print(f"load average after: {load_average()}")

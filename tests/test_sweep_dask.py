@@ -32,9 +32,9 @@ def test_two_worker_processes_equal_the_local_backend(tmp_path):
                            chunk_size=2, **kw)
         with distributed.get_task_stream(client) as tasks:   # default chunking: balanced
             balanced = sweep(case.sdc, ctrl, X0, client=client, **kw)
-    # the pilot's 4 trajectories ran here; the other 20 in tasks of at most a quarter of an even
-    # share per worker thread (3 trajectories: 7 tasks), on both workers
-    assert len(tasks.data) == 7 and len({t["worker"] for t in tasks.data}) == 2
+    # a pilot task of 2 trajectories per worker thread, then the other 20 in tasks of at most a
+    # quarter of an even share per thread (3 trajectories: 7 tasks), on both workers
+    assert len(tasks.data) == 2 + 7 and len({t["worker"] for t in tasks.data}) == 2
     assert set(local.status.values) >= {"converged", "outside"}
     for var in local.data_vars:
         np.testing.assert_array_equal(local[var].values, remote[var].values)

@@ -103,7 +103,7 @@ def _warm_worker() -> None:
     run_chunk(plan, _starts(2), np.tile(fast.param_vector(), (2, 1)), parallel=False)
 
 
-def dask_speedup(N: int = 192, seconds: float = 4.0) -> tuple[float, float, float]:
+def dask_speedup(N: int = 384, seconds: float = 4.0) -> tuple[float, float, float]:
     """Wall times of one sweep on a LocalCluster of 1 and of 2 worker processes (one thread
     each) and their ratio."""
     from distributed import Client, LocalCluster

@@ -324,7 +324,7 @@ def _sweep_key(plan, X0, P, W, with_v) -> str:
 
 # -- execution ----------------------------------------------------------------------------------
 class _LocalRunner:
-    parallel_threads = None
+    """Chunks on this machine's numba threads."""
 
     def __init__(self, plan):
         import numba
@@ -332,37 +332,55 @@ class _LocalRunner:
         self.plan = plan
         self.threads = numba.get_num_threads()
 
+    def pilot(self, todo):
+        """The first pieces to run, whose cost sizes the rest: one per thread pair."""
+        return _pieces(todo, 2 * self.threads, int(np.flatnonzero(todo)[0]))[:1]
+
     def target_chunk(self, seconds_per_trajectory, remaining):
         """Trajectories per chunk: about ``_TASK_SECONDS`` of all threads' work."""
         return int(np.clip(_TASK_SECONDS * self.threads / seconds_per_trajectory, self.threads,
                            8192))
 
     def map(self, X0, P, pieces):
+        """``(a, b, results, thread-seconds)`` per piece, in order."""
         for a, b in pieces:
-            yield a, b, run_chunk(self.plan, X0[a:b], P[a:b])
+            t0 = time.perf_counter()
+            res = run_chunk(self.plan, X0[a:b], P[a:b])
+            yield a, b, res, (time.perf_counter() - t0) * self.threads
 
 
 def _task(plan, X0, P, a, b):
-    return a, b, run_chunk(plan, X0, P, parallel=False)
+    t0 = time.perf_counter()
+    res = run_chunk(plan, X0, P, parallel=False)
+    return a, b, res, time.perf_counter() - t0
 
 
 class _DaskRunner:
+    """Chunks as tasks on a Dask cluster, each on one worker thread."""
+
     def __init__(self, client, plan):
         self.client, self.plan = client, plan
+        self.threads = max(1, sum(client.nthreads().values()))
+        self._scattered = None
+
+    def pilot(self, todo):
+        """Two trajectories for each worker thread: timed where the sweep runs, not here."""
+        return _pieces(todo, 2, int(np.flatnonzero(todo)[0]))[:self.threads]
 
     def target_chunk(self, seconds_per_trajectory, remaining):
         """Trajectories per task: about ``_TASK_SECONDS`` of one worker thread's work, and no
         more than a quarter of an even share per thread, so that the last tasks balance."""
-        threads = max(1, sum(self.client.nthreads().values()))
-        share = int(np.ceil(remaining / (_TASKS_PER_THREAD * threads)))
+        share = int(np.ceil(remaining / (_TASKS_PER_THREAD * self.threads)))
         return int(np.clip(min(_TASK_SECONDS / seconds_per_trajectory, share), 1, 8192))
 
     def map(self, X0, P, pieces):
+        """``(a, b, results, seconds)`` per task, as they finish."""
         from distributed import as_completed
 
-        plan = self.client.scatter(self.plan, broadcast=True, hash=False)
-        futures = [self.client.submit(_task, plan, X0[a:b], P[a:b], a, b, pure=False)
-                   for a, b in pieces]
+        if self._scattered is None:
+            self._scattered = self.client.scatter(self.plan, broadcast=True, hash=False)
+        futures = [self.client.submit(_task, self._scattered, X0[a:b], P[a:b], a, b,
+                                      pure=False) for a, b in pieces]
         try:
             for future in as_completed(futures):
                 yield future.result()
@@ -390,20 +408,17 @@ def _execute(runner, X0, P, todo, chunk_size, progress, results, store):
         if total == 0:
             return
         if chunk_size is None:
-            # a pilot chunk measures the cost of a trajectory; its results are kept
-            import numba
-
-            first = int(np.flatnonzero(todo)[0])
-            pilot = _pieces(todo, 2 * numba.get_num_threads(), first)[0]
-            t0 = time.perf_counter()
-            for a, b, res in _LocalRunner(runner.plan).map(X0, P, [pilot]):
+            # pilot pieces measure one thread's seconds per trajectory; their results are kept
+            pilot = runner.pilot(todo)
+            spent = count = 0
+            for a, b, res, seconds in runner.map(X0, P, pilot):
                 _done(results, store, bar, a, b, res)
-            # one thread's seconds per trajectory (the pilot ran on all of this machine's)
-            per = (time.perf_counter() - t0) * numba.get_num_threads() / (pilot[1] - pilot[0])
+                spent, count = spent + seconds, count + b - a
             todo = todo.copy()
-            todo[pilot[0]:pilot[1]] = False
-            chunk_size = runner.target_chunk(max(per, 1e-6), int(todo.sum()))
-        for a, b, res in runner.map(X0, P, _pieces(todo, int(chunk_size))):
+            for a, b in pilot:
+                todo[a:b] = False
+            chunk_size = runner.target_chunk(max(spent / count, 1e-6), int(todo.sum()))
+        for a, b, res, _ in runner.map(X0, P, _pieces(todo, int(chunk_size))):
             _done(results, store, bar, a, b, res)
     finally:
         bar.close()
