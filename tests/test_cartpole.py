@@ -1,5 +1,7 @@
 """The cart-pole case study: thesis (4.14)-(4.19), Tables 4.1-4.2 and Appendix A."""
 
+import warnings
+
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -191,3 +193,14 @@ def test_lqr_and_sdre_agree_near_the_origin(case, discretization):
     for _ in range(30):
         K = recursion.gain(small)[0]
     np.testing.assert_allclose(K, lqr.K, rtol=1e-4)
+
+
+def test_near_the_horizontal_the_exact_sdre_fails_clearly_and_quietly(case):
+    # at phi = -pi/2 the input no longer reaches the pendulum: the Schur solution there is
+    # inaccurate, which must be a RiccatiError and not SciPy's "eigenvalue pair" warning from
+    # the refinement's Lyapunov solves (seen in the 121 x 121 region-of-attraction map)
+    ctrl = sk.SDRE(case.sdc, np.diag([1e3, 1.0, 5e3, 1e2]), 1.0, solver="schur")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(sk.RiccatiError, match="inaccurate"):
+            ctrl.gain([-0.19368405, -0.80222436, -1.57078758, -6.14869926])

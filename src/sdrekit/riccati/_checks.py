@@ -15,6 +15,8 @@ transpose: complex data is supported by the direct solvers.
 from __future__ import annotations
 
 import itertools
+import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -243,6 +245,17 @@ def gain(X, A, B, R, *, discrete: bool, N=None) -> np.ndarray:
         raise RiccatiError(f"no gain: {what} is singular at this X ({exc})") from None
 
 
+@contextmanager
+def _quiet_lyapunov():
+    """SciPy's Lyapunov solvers warn and perturb the equation when two eigenvalues of the
+    closed loop nearly cancel; every caller here judges the result by its own residual and
+    stability checks, so the warning would only reach the user as noise."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message='Input "a" has an eigenvalue pair',
+                                category=RuntimeWarning)
+        yield
+
+
 def lyapunov_update(K, A, B, Q, R, *, discrete: bool, N=None) -> tuple[np.ndarray, np.ndarray]:
     """The Newton-Kleinman (continuous) or Hewer (discrete) update for the gain ``K``: the
     solution of the closed loop's Lyapunov (Stein) equation with ``W = [I; -K]' [Q N; N' R]
@@ -253,10 +266,11 @@ def lyapunov_update(K, A, B, Q, R, *, discrete: bool, N=None) -> tuple[np.ndarra
         NK = N @ K
         W = W - NK - _h(NK)
     try:
-        if discrete:
-            new = sla.solve_discrete_lyapunov(_h(Ac), W)
-        else:
-            new = sla.solve_continuous_lyapunov(_h(Ac), -W)
+        with _quiet_lyapunov():
+            if discrete:
+                new = sla.solve_discrete_lyapunov(_h(Ac), W)
+            else:
+                new = sla.solve_continuous_lyapunov(_h(Ac), -W)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise RiccatiError(f"the closed loop's Lyapunov equation is singular ({exc})") from None
     return 0.5 * (new + _h(new)), W
@@ -323,10 +337,11 @@ def _inverse_norm(it: _Iterate, A, B, discrete, rng) -> float:
     Ac = A - B @ it.K
     Z = rng.standard_normal(A.shape)
     Z = (Z + Z.T) / np.linalg.norm(Z + Z.T)
-    if discrete:
-        Y = sla.solve_discrete_lyapunov(_h(Ac), Z)
-    else:
-        Y = sla.solve_continuous_lyapunov(_h(Ac), -Z)
+    with _quiet_lyapunov():
+        if discrete:
+            Y = sla.solve_discrete_lyapunov(_h(Ac), Z)
+        else:
+            Y = sla.solve_continuous_lyapunov(_h(Ac), -Z)
     return float(np.linalg.norm(Y))
 
 
