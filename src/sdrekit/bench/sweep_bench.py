@@ -103,30 +103,45 @@ def _warm_worker() -> None:
     run_chunk(plan, _starts(2), np.tile(fast.param_vector(), (2, 1)), parallel=False)
 
 
-def dask_speedup(N: int = 384, seconds: float = 4.0) -> tuple[float, float, float]:
+def dask_speedup(N: int = 384, seconds: float = 4.0, rounds: int = 3
+                 ) -> tuple[float, float, float]:
     """Wall times of one sweep on a LocalCluster of 1 and of 2 worker processes (one thread
-    each) and their ratio."""
+    each), best of ``rounds`` runs taken in turns on the two live clusters (a shared machine's
+    speed drifts within a minute), and their ratio."""
+    from contextlib import ExitStack
+
     from distributed import Client, LocalCluster
 
     fast = cartpole().compiled()
     ctrl = _controller(fast)
     X0 = _starts(N, seed=1)
-    walls = []
-    for workers in (1, 2):
-        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+    with ExitStack() as stack:
+        clients = []
+        for workers in (1, 2):
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True,
+                dashboard_address=None))
+            client = stack.enter_context(Client(cluster))
             client.run(_warm_worker)  # every worker loads the kernels and the model
             sweep(fast, ctrl, X0[:workers * 2], t_final=0.01, dt=DT, band=None,
                   client=client, chunk_size=1, progress=False)
-            t0 = time.perf_counter()
-            sweep(fast, ctrl, X0, t_final=seconds, dt=DT, band=None, client=client,
-                  progress=False)  # tasks of about a second
-            walls.append(time.perf_counter() - t0)
+            clients.append(client)
+        walls = [np.inf, np.inf]
+        for _ in range(rounds):
+            for k, client in enumerate(clients):
+                t0 = time.perf_counter()
+                sweep(fast, ctrl, X0, t_final=seconds, dt=DT, band=None, client=client,
+                      progress=False)  # tasks of about a second
+                walls[k] = min(walls[k], time.perf_counter() - t0)
     return walls[0], walls[1], walls[0] / walls[1]
 
 
-def sweep_rates(*, quick: bool = False) -> tuple[float, float]:
-    """``(batched, python_loop)`` SDRE closed-loop steps per second, measured in one run."""
+def sweep_rates(*, quick: bool = False, rounds: int = 3) -> tuple[float, float]:
+    """``(batched, python_loop)`` SDRE closed-loop steps per second, each the best of
+    ``rounds`` measurements taken in turns in one run."""
     seconds = 0.2 if quick else 2.0
-    loop = python_loop_rate(seconds, 2 if quick else 8)
-    return batched_rate(8 if quick else 64, seconds), loop
+    loop = rate = 0.0
+    for _ in range(rounds):
+        loop = max(loop, python_loop_rate(seconds, 2 if quick else 8))
+        rate = max(rate, batched_rate(8 if quick else 64, seconds))
+    return rate, loop
