@@ -438,3 +438,13 @@ def test_inverse_gramian_weight_equals_simulate(erdem_case):
         traj = sk.simulate(a2, ctrl, x0, 2.0, dt=0.01, integrator="rk4")
         np.testing.assert_allclose(ds.final_state.values[i], traj.x[-1], atol=1e-9)
         assert ds.cost.values[i] == pytest.approx(traj.cost(np.eye(2), 1.0), rel=1e-9)
+
+
+@pytest.mark.parametrize("width, dtype", [(1, np.float64), (12, np.int64), (442, np.float64)])
+def test_workspace_rows_start_on_their_own_cache_line(width, dtype):
+    from sdrekit.sim.batch_loop import cache_rows
+
+    W = cache_rows(5, width, dtype)
+    assert W.shape[0] == 5 and W.shape[1] >= width and W.flags.c_contiguous
+    assert not W.any() and W.dtype == dtype
+    assert all(W[i].ctypes.data % 64 == 0 for i in range(5))

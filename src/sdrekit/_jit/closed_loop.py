@@ -16,7 +16,10 @@ sample by :mod:`.rk4`, which also integrates the cost moments. A trajectory stop
 
 Every per-trajectory quantity lives in row ``i`` of the arrays (state, input, the SDRE workspace
 with its warm start, the RK4 workspace with its moments, counters), so trajectories never
-interact: results do not depend on how the batch is split or on the number of threads.
+interact: results do not depend on how the batch is split or on the number of threads. The
+caller pads the workspace rows to whole cache lines (:func:`sdrekit.sim.batch_loop.cache_rows`)
+and the small rows are worked on in private copies, so that threads never write to a shared
+cache line.
 """
 
 from __future__ import annotations
@@ -40,6 +43,22 @@ RUNNING, COMPLETED, CONVERGED, DIVERGED, OUTSIDE, PENDING, FAILED = range(7)
 @njit(cache=True, error_model="numpy", nogil=True)
 def _advance(x, u, ws, iws, rws, riws, t, maxu, khold, kind, gain, x_eq, u_eq, lo, hi,
              saturate, zone_index, zone_bound, band, dwell, steps, bounds):
+    """:func:`_run` on private copies of the trajectory's small rows (state, input, counters,
+    peak input, held gain): neighbouring rows share cache lines, and two threads writing them
+    at every sample would keep moving those lines between the cores."""
+    xl, ul, tl, ml, kl = x.copy(), u.copy(), t.copy(), maxu.copy(), khold.copy()
+    _run(xl, ul, ws, iws, rws, riws, tl, ml, kl, kind, gain, x_eq, u_eq, lo, hi, saturate,
+         zone_index, zone_bound, band, dwell, steps, bounds)
+    x[:] = xl
+    u[:] = ul
+    t[:] = tl
+    maxu[:] = ml
+    khold[:] = kl
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _run(x, u, ws, iws, rws, riws, t, maxu, khold, kind, gain, x_eq, u_eq, lo, hi,
+         saturate, zone_index, zone_bound, band, dwell, steps, bounds):
     """Run one trajectory from its counters until it stops; see the module docstring."""
     n = x.size
     m = u.size

@@ -203,6 +203,20 @@ class _Engine:
         return self._schur
 
 
+_LINE = 64
+"""Bytes per cache line."""
+
+
+def cache_rows(N: int, width: int, dtype=np.float64) -> np.ndarray:
+    """Zeros of shape ``(N, w)``, ``w >= width``, each row starting on its own cache line (the
+    rows of different trajectories, written by different threads, then share no line)."""
+    size = np.dtype(dtype).itemsize
+    w = -(-width * size // _LINE) * _LINE // size
+    buf = np.zeros(N * w + _LINE // size, dtype=dtype)
+    skip = (-buf.ctypes.data % _LINE) // size
+    return buf[skip:skip + N * w].reshape(N, w)
+
+
 def _kernel_arrays(engine: _Engine, X0, P):
     from .._jit import closed_loop as k
 
@@ -210,11 +224,13 @@ def _kernel_arrays(engine: _Engine, X0, P):
     N, n, m = X0.shape[0], plan.n, plan.m
     X = np.ascontiguousarray(X0, dtype=float).copy()
     if engine.fused is not None:
-        WS = np.tile(engine.fused.ws, (N, 1))
-        IWS = np.tile(engine.fused.iws, (N, 1))
+        ws, iws = engine.fused.ws, engine.fused.iws
+        WS, IWS = cache_rows(N, ws.size), cache_rows(N, iws.size, np.int64)
+        WS[:, :ws.size] = ws
+        IWS[:, :iws.size] = iws
     else:
         WS, IWS = np.zeros((N, 1)), np.zeros((N, 1), dtype=np.int64)
-    RWS = np.zeros((N, engine.rws_size))
+    RWS = cache_rows(N, engine.rws_size)
     h = plan.dt / plan.substeps
     RWS[:, 0] = h
     RWS[:, 1] = plan.divergence_bound * np.maximum(1.0, np.max(np.abs(X), axis=1))
