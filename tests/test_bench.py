@@ -20,3 +20,13 @@ def test_bench_quick_runs_and_reports_every_target(tmp_path):
     assert {"SDRE step n=4, public API, median", "batch CARE n=2", "batch CARE n=4"} <= names
     groups = {r["group"] for r in data["rows"]}
     assert {"batch", "simulation"} <= groups and any("n=12" in g for g in groups)
+
+
+def test_targets_say_at_least_for_rates_and_speed_ups_and_at_most_for_times():
+    from sdrekit.bench.suite import Target
+
+    assert Target("rate", 8e5, 1e6, "steps/s", False).sign == ">="
+    assert Target("speed-up", 3.5, 4.0, "x", False).sign == ">="
+    assert Target("solves", 1e6, 1e6, "1/s", True).sign == ">="
+    assert Target("step", 5.0, 6.0, "us", True).sign == "<="
+    assert Target("loaded", 2.6, 2.5, "x slower", False).sign == "<="

@@ -433,7 +433,7 @@ def _goals_table(result, quick: bool):
              ("n=5", "5-state (cart-pole + motor)"), ("public API, median", "median"),
              ("batch CARE", "Riccati solves in a batch,"), (" vs ", " against "))
     for t in result.targets:
-        better = ">=" if t.unit in ("x", "1/s") else "<="
+        better = t.sign
         what = t.name
         for old, new in words:
             what = what.replace(old, new)

@@ -37,7 +37,7 @@ def render(result) -> list[Table]:
     for col in ("target", "measured", "asked", "met"):
         targets.add_column(col)
     for t in result.targets:
-        sign = ">=" if t.unit in ("x", "1/s") else "<="  # "x slower": at most
+        sign = t.sign
         targets.add_row(t.name, _fmt(t.measured, t.unit) + (" x" if t.unit == "x" else
                                                              (" us" if t.unit == "us" else "")),
                         f"{sign} {_fmt(t.limit, t.unit)}" + (" x" if t.unit == "x" else
