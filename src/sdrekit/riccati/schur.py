@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import warnings
+from contextlib import contextmanager
+
 import numpy as np
 import scipy.linalg as sla
 
@@ -73,6 +76,15 @@ def _sda(p, maxiter: int = 60):
     return None
 
 
+@contextmanager
+def _quiet():
+    """SciPy's solve quietly: its ill-conditioning warnings and floating-point flags would only
+    be noise, since :func:`check_solution` certifies (or refuses, saying why) every answer."""
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", sla.LinAlgWarning)
+        yield
+
+
 def solve_general(A, B, Q, R, N=None, E=None, *, discrete: bool, residual_tol=None):
     """Validate, solve by SciPy and certify a general problem; returns ``X, K, eigs``."""
     p = validate_general(A, B, Q, R, N, E, discrete=discrete)
@@ -85,7 +97,7 @@ def solve_general(A, B, Q, R, N=None, E=None, *, discrete: bool, residual_tol=No
     red, back, forward = reduce_descriptor(p)
     failure = None
     try:
-        with np.errstate(all="ignore"):
+        with _quiet():
             X = solver(*(_flush(M) for M in (p.A, p.B, p.Q, p.R)), e=_flush(p.E),
                        s=_flush(p.N))
         Y, K, eigs = check_solution(forward(X), red.A, red.B, red.Q, red.R, discrete=discrete,
@@ -96,7 +108,7 @@ def solve_general(A, B, Q, R, N=None, E=None, *, discrete: bool, residual_tol=No
         # SciPy failed on the pencil (it does for some complex descriptor problems): its solve
         # of the equivalent problem without E, certified the same way
         try:
-            with np.errstate(all="ignore"):
+            with _quiet():
                 Y = solver(*(_flush(M) for M in (red.A, red.B, red.Q, red.R)), s=_flush(red.N))
             Y, K, eigs = check_solution(Y, red.A, red.B, red.Q, red.R, discrete=discrete,
                                         residual_tol=residual_tol, N=red.N)
