@@ -247,12 +247,13 @@ def gain(X, A, B, R, *, discrete: bool, N=None) -> np.ndarray:
 
 @contextmanager
 def _quiet_lyapunov():
-    """SciPy's Lyapunov solvers warn and perturb the equation when two eigenvalues of the
-    closed loop nearly cancel; every caller here judges the result by its own residual and
-    stability checks, so the warning would only reach the user as noise."""
+    """SciPy's Lyapunov solvers warn when the equation is ill-conditioned (and perturb it when
+    two eigenvalues of the closed loop nearly cancel); every caller here judges the result by
+    its own residual and stability checks, so the warnings would only reach the user as noise."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message='Input "a" has an eigenvalue pair',
                                 category=RuntimeWarning)
+        warnings.simplefilter("ignore", sla.LinAlgWarning)
         yield
 
 
