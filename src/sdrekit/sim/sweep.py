@@ -333,7 +333,7 @@ class _LocalRunner:
         self.threads = numba.get_num_threads()
 
     def pilot(self, todo):
-        """The first pieces to run, whose cost sizes the rest: one per thread pair."""
+        """The first piece to run, whose cost sizes the rest: two trajectories per thread."""
         return _pieces(todo, 2 * self.threads, int(np.flatnonzero(todo)[0]))[:1]
 
     def target_chunk(self, seconds_per_trajectory, remaining):
