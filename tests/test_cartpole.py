@@ -204,3 +204,16 @@ def test_near_the_horizontal_the_exact_sdre_fails_clearly_and_quietly(case):
         warnings.simplefilter("error")
         with pytest.raises(sk.RiccatiError, match="inaccurate"):
             ctrl.gain([-0.19368405, -0.80222436, -1.57078758, -6.14869926])
+
+
+def test_appendix_a_fixed_point_is_not_certified_and_says_nothing_else():
+    # the printed model's uncontrollable eigenvalue 1 makes the Stein certificate's equation
+    # singular to working precision: not certified, and no SciPy warning on the way
+    from sdrekit.riccati.fixed_point import dare_fixed_point
+    from sdrekit.studies.cartpole import Q_APPENDIX_A
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _, _, info = dare_fixed_point(APPENDIX_A_AD, APPENDIX_A_BD, Q_APPENDIX_A, 1.0, np.eye(5),
+                                      iterations=100)
+    assert not info.certified and info.spectral_radius < 1.0

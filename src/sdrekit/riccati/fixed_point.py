@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,18 +90,27 @@ def dare_fixed_point(A, B, Q, R, P0=None, *, iterations: int = 100, tol: float =
 def _stein_certified(Ac, W) -> bool:
     """``Ac'X Ac - X = -W`` has a solution ``X > 0`` by the margin of :mod:`sdrekit._jit.algorithm`
     (the generated C's fixed-point certificate)."""
-    from scipy.linalg import solve_discrete_lyapunov
+    from scipy.linalg import LinAlgWarning, solve_discrete_lyapunov
 
     from .._jit.algorithm import CONSTANTS
 
+    margin = CONSTANTS["double"]["CHOLESKY_MARGIN"]
     try:
-        X = solve_discrete_lyapunov(Ac.T, 0.5 * (W + W.T))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", LinAlgWarning)
+            X = solve_discrete_lyapunov(Ac.T, 0.5 * (W + W.T))
     except (np.linalg.LinAlgError, ValueError):
         return False
     X = 0.5 * (X + X.T)
     if not np.all(np.isfinite(X)):
         return False
-    return _cholesky_margin(X, CONSTANTS["double"]["CHOLESKY_MARGIN"])
+    if any(issubclass(w.category, LinAlgWarning) for w in caught):
+        # an ill-conditioned solve proves nothing by itself: X > 0 certifies only with the
+        # X - Ac'X Ac > 0 it actually gives
+        D = X - Ac.T @ X @ Ac
+        if not _cholesky_margin(0.5 * (D + D.T), margin):
+            return False
+    return _cholesky_margin(X, margin)
 
 
 def _cholesky_margin(X, margin: float) -> bool:
