@@ -22,7 +22,7 @@ from ..riccati import care_batch
 from ..sim import simulate
 from .baselines import control_available, control_step, lambdify_step
 from .models import cartpole, pendulum_chain
-from .timing import Timing, time_block, time_calls, time_pair
+from .timing import Timing, time_block, time_calls
 
 __all__ = ["Row", "Target", "BenchResult", "run_bench", "CARTPOLE_Q"]
 
@@ -296,9 +296,9 @@ def _plain_path(result, quick: bool):
         slow, ref = _timed_simulation(sdc, Q, R, x0, seconds, dt, "schur")
         states = [np.ascontiguousarray(x) for x in ref.x[:: 2 if quick else 1]][:400]
         auto = SDRE(sdc, Q, R)
-        schur, default = time_pair(SDRE(sdc, Q, R, solver="schur"), auto, states)
-        base = Row(group, "SDRE schur (NumPy model)", n, schur)
-        row = Row(group, f"SDRE default ({auto.mode})", n, default,
+        base = Row(group, "SDRE schur (NumPy model)", n, time_calls(
+            SDRE(sdc, Q, R, solver="schur"), states))
+        row = Row(group, f"SDRE default ({auto.mode})", n, time_calls(auto, states),
                   note="sk.SDRE(sdc, Q, R) on a plain SDC")
         result.add(base, _ratio(base, row))
         speedups[n] = base.timing.median / row.timing.median

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Timing", "time_calls", "time_pair", "time_block"]
+__all__ = ["Timing", "time_calls", "time_block"]
 
 
 @dataclass(frozen=True)
@@ -53,31 +53,6 @@ def time_calls(fn, inputs, *, rounds: int = 1) -> Timing:
         if enabled:
             gc.enable()
     return Timing.from_ns(out, first)
-
-
-def time_pair(fn_a, fn_b, inputs) -> tuple[Timing, Timing]:
-    """:func:`time_calls` of two functions on the same inputs, their calls taken in turns
-    (``fn_a(x)``, then ``fn_b(x)``, for each ``x``): a ratio of the two is then not skewed by
-    the machine's speed drifting between two separate runs."""
-    clock = time.perf_counter_ns
-    first = []
-    for fn in (fn_a, fn_b):
-        t0 = clock()
-        fn(inputs[0])
-        first.append(clock() - t0)
-    out = np.empty((2, len(inputs)), dtype=np.int64)
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        for k, x in enumerate(inputs):
-            for j, fn in enumerate((fn_a, fn_b)):
-                t0 = clock()
-                fn(x)
-                out[j, k] = clock() - t0
-    finally:
-        if enabled:
-            gc.enable()
-    return Timing.from_ns(out[0], first[0]), Timing.from_ns(out[1], first[1])
 
 
 def time_block(fn, *, repeats: int = 3) -> float:
