@@ -23,7 +23,7 @@ if __name__ == "__main__":
     threads = numba.get_num_threads()
     seconds, N = (0.2, 8) if quick else (2.0, 64)
     loop = rate = one = 0.0
-    for _ in range(3):  # in turns, best of each: the machine's speed drifts within a minute
+    for _ in range(5):  # in turns, best of each: the machine's speed drifts within a minute
         loop = max(loop, sb.python_loop_rate(seconds, 2 if quick else 8))
         rate = max(rate, sb.batched_rate(N, seconds))
         numba.set_num_threads(1)

@@ -136,7 +136,7 @@ def dask_speedup(N: int = 384, seconds: float = 4.0, rounds: int = 3
     return walls[0], walls[1], walls[0] / walls[1]
 
 
-def sweep_rates(*, quick: bool = False, rounds: int = 3) -> tuple[float, float]:
+def sweep_rates(*, quick: bool = False, rounds: int = 5) -> tuple[float, float]:
     """``(batched, python_loop)`` SDRE closed-loop steps per second, each the best of
     ``rounds`` measurements taken in turns in one run."""
     seconds = 0.2 if quick else 2.0
