@@ -147,11 +147,12 @@ def test_cold_start_when_the_warm_start_does_not_stabilize(codegen_dir):
     gen = codegen.generate_c(py, codegen_dir / "cold", cold_start=[1.0])
     c = codegen.CController(gen)
     seen = []
-    # three steps near 0 first, so that no extrapolated start involves P_INIT (the LQR at 1)
-    for x in ([0.0], [1e-3], [2e-3], [1.0], [0.5], [0.0]):
+    # P_INIT (the LQR design at 1) starts the first step but is no solution of the sequence:
+    # at x = 1 the starts are extrapolated from, and equal to, the solutions near 0
+    for x in ([0.0], [1e-3], [1.0], [0.5], [0.0]):
         assert c(x) == pytest.approx(py(x), rel=1e-12, abs=1e-15)
         seen.append(c.flags(c.status))
-    assert seen[3] == ["COLD_START"] and seen[4] == [] and seen[1] == seen[2] == []
+    assert seen[2] == ["COLD_START"] and seen[3] == [] and seen[1] == []
 
 
 def _uncontrollable_at_zero():

@@ -56,6 +56,9 @@ Starts, in order (each an attempt with its own ``maxiter`` budget)
        form of :mod:`.care2` comes first of all (path ``closed-form``; it declines below
        ``CLOSED_FORM_TOL``). A pivot at or below ``LU_TINY`` times the largest entry makes a
        matrix inverse (sign, doubling, closed form) fail.
+    The generated C always holds a start in ``P``: after a reset it is ``P_INIT`` (the LQR
+    design at the cold-start state) at warm level 0, tried as start 2 but never extrapolated
+    from, so a sequence begins with the first solution.
     Status: ``WARM`` for 1-2, ``DIRECT`` for 3, ``CLOSED_FORM``. The warm level becomes
     ``min(level + 1, 3)`` after ``WARM``, 1 after any other success, and is kept on failure
     (the solution is then unchanged).

@@ -97,7 +97,7 @@ _CLOSED_FORM_CALL = """    if (care_closed_form(s, q, s->xw)) {   /* N = 2, M = 
 _RESET = {True: "    s->started = 0;",
           False: "    for (i = 0; i < N * N; ++i) {\n        s->Pp[i] = P_INIT[i];\n"
                  "        s->Ppp[i] = P_INIT[i];\n    }\n"
-                 "    s->solve = 0;\n    s->warm = 1;"}
+                 "    s->solve = 0;\n    s->warm = 0;"}
 
 
 def _template(name: str) -> str:

@@ -82,8 +82,8 @@ def fields(design: Design) -> list[Field]:
                Field("status", "int", 1, "flags of the last step"),
                Field("solve", "int", 1, "SOLVE_* status of the last Riccati solve"),
                Field("iterations", "int", 1, "Lyapunov solves in the last step"),
-               Field("warm", "int", 1, "solutions usable as warm starts (1: P; 2: P, Pp; "
-                                       "3: P, Pp, Ppp)")]
+               Field("warm", "int", 1, "the last solutions along the run (0: none, P is "
+                                       "P_INIT; 1: P; 2: P, Pp; 3: P, Pp, Ppp)")]
         scratch = [("a", n * n), ("b", n * m), ("g", n * n), ("xw", n * n), ("xc", n * n),
                    ("atx", n * n), ("gx", n * n), ("xgx", n * n), ("ac", n * n), ("w", n * n),
                    ("nk", n * n), ("chk", n * n), ("kw", m * n)]

@@ -95,19 +95,21 @@ def _stein_certified(Ac, W) -> bool:
     from .._jit.algorithm import CONSTANTS
 
     margin = CONSTANTS["double"]["CHOLESKY_MARGIN"]
+    W = 0.5 * (W + W.T)
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", LinAlgWarning)
-            X = solve_discrete_lyapunov(Ac.T, 0.5 * (W + W.T))
+        with warnings.catch_warnings():  # an ill-conditioned solve is judged below
+            warnings.simplefilter("ignore", LinAlgWarning)
+            warnings.simplefilter("ignore", RuntimeWarning)
+            X = solve_discrete_lyapunov(Ac.T, W)
     except (np.linalg.LinAlgError, ValueError):
         return False
     X = 0.5 * (X + X.T)
     if not np.all(np.isfinite(X)):
         return False
-    if any(issubclass(w.category, LinAlgWarning) for w in caught):
-        # an ill-conditioned solve proves nothing by itself: X > 0 certifies only with the
+    D = X - Ac.T @ X @ Ac
+    if np.linalg.norm(D - W) > 1e-8 * max(np.linalg.norm(W), 1e-300):
+        # an inaccurate solve proves nothing by itself: X > 0 certifies only with the
         # X - Ac'X Ac > 0 it actually gives
-        D = X - Ac.T @ X @ Ac
         if not _cholesky_margin(0.5 * (D + D.T), margin):
             return False
     return _cholesky_margin(X, margin)

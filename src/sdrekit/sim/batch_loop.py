@@ -192,6 +192,7 @@ class _Engine:
                                        maxiter=s["maxiter"])
             self.fused.reset()
         self._schur = None
+        self.loaded = set()   # kernels called once here: parallel True / False
 
     def schur(self) -> SDRE:
         """The exact controller of a declined step (Schur, failures raised)."""
@@ -240,30 +241,54 @@ def _kernel_arrays(engine: _Engine, X0, P):
     return X, np.zeros((N, m)), WS, IWS, RWS, T, np.zeros((N, m)), np.zeros((N, m * n))
 
 
+def prepare(plan: Plan, *, parallel: bool = True) -> _Engine:
+    """The compiled pieces of ``plan`` in this process (built once: on a Dask worker at its first
+    task) with the kernel loaded by a call on no trajectories, so that timing a chunk afterwards
+    times its trajectories alone."""
+    engine = _ENGINES.get(plan)
+    if engine is None:
+        engine = _ENGINES[plan] = _Engine(plan)
+    if parallel not in engine.loaded:
+        arrays = _kernel_arrays(engine, np.zeros((1, plan.n)), np.zeros((1, 0)))
+        _launch(engine, arrays, np.zeros(0, dtype=np.int64), parallel)
+        engine.loaded.add(parallel)
+    return engine
+
+
+def _launch(engine, arrays, active, parallel):
+    """Advance the trajectories ``active`` of the kernel ``arrays`` until each stops."""
+    import numba
+
+    from .._jit import closed_loop as k
+
+    plan = engine.plan
+    X, U, WS, IWS, RWS, T, MAXU, KHOLD = arrays
+    m = plan.m
+    lo, hi = plan.saturation if plan.saturation is not None else (np.zeros(m), np.zeros(m))
+    kernel = k.closed_loop if parallel else k.closed_loop_serial
+    zone_index, zone_bound = plan.zone
+    # trajectories stop at very different times (neighbours on a grid alike): hand them to the
+    # threads one at a time instead of in one contiguous block each
+    with numba.parallel_chunksize(1):
+        kernel(X, U, WS, IWS, RWS, engine.riws, T, MAXU, KHOLD, active, _KINDS[plan.kind],
+               plan.gain, plan.x_eq, plan.u_eq, lo, hi, int(plan.saturation is not None),
+               zone_index, zone_bound, plan.band, plan.dwell, plan.steps, plan.bounds)
+    return lo, hi
+
+
 def run_chunk(plan: Plan, X0: np.ndarray, P: np.ndarray, *, parallel: bool = True) -> dict:
     """Run trajectories from the rows of ``X0`` (N, n) with plant parameter vectors ``P`` (N, np);
     the per-trajectory results (see :func:`sdrekit.sweep`) as arrays."""
     from .._jit import closed_loop as k
 
-    engine = _ENGINES.get(plan)
-    if engine is None:  # a new process (a Dask worker): compile here, once per plan
-        engine = _ENGINES[plan] = _Engine(plan)
-    X, U, WS, IWS, RWS, T, MAXU, KHOLD = _kernel_arrays(engine, X0, P)
+    engine = prepare(plan, parallel=parallel)
+    arrays = _kernel_arrays(engine, X0, P)
+    X, U, WS, IWS, RWS, T, MAXU, KHOLD = arrays
     n, m = plan.n, plan.m
-    lo, hi = plan.saturation if plan.saturation is not None else (np.zeros(m), np.zeros(m))
-    kernel = k.closed_loop if parallel else k.closed_loop_serial
-    zone_index, zone_bound = plan.zone
     failure = [""] * X.shape[0]
     active = np.arange(X.shape[0], dtype=np.int64)
-    import numba
-
     while active.size:
-        # trajectories stop at very different times (neighbours on a grid alike): hand them to
-        # the threads one at a time instead of in one contiguous block each
-        with numba.parallel_chunksize(1):
-            kernel(X, U, WS, IWS, RWS, engine.riws, T, MAXU, KHOLD, active, _KINDS[plan.kind],
-                   plan.gain, plan.x_eq, plan.u_eq, lo, hi, int(plan.saturation is not None),
-                   zone_index, zone_bound, plan.band, plan.dwell, plan.steps, plan.bounds)
+        lo, hi = _launch(engine, arrays, active, parallel)
         active = np.flatnonzero(T[:, k.T_STATUS] == k.PENDING).astype(np.int64)
         for i in active:
             _declined(engine, i, X[i], U[i], WS[i], IWS[i], T[i], KHOLD[i], lo, hi, failure)

@@ -25,6 +25,7 @@ from .batch_loop import (
     check_batchable,
     chunk_bounds,
     make_plan,
+    prepare,
     run_chunk,
     steps_of,
     unbatchable,
@@ -343,6 +344,7 @@ class _LocalRunner:
 
     def map(self, X0, P, pieces):
         """``(a, b, results, thread-seconds)`` per piece, in order."""
+        prepare(self.plan)
         for a, b in pieces:
             t0 = time.perf_counter()
             res = run_chunk(self.plan, X0[a:b], P[a:b])
@@ -350,6 +352,7 @@ class _LocalRunner:
 
 
 def _task(plan, X0, P, a, b):
+    prepare(plan, parallel=False)   # a fresh worker builds the model here, outside the timing
     t0 = time.perf_counter()
     res = run_chunk(plan, X0, P, parallel=False)
     return a, b, res, time.perf_counter() - t0
@@ -360,17 +363,20 @@ class _DaskRunner:
 
     def __init__(self, client, plan):
         self.client, self.plan = client, plan
-        self.threads = max(1, sum(client.nthreads().values()))
         self._scattered = None
 
+    def threads(self) -> int:
+        """Worker threads now (an adaptive cluster's workers may join late)."""
+        return max(1, sum(self.client.nthreads().values()))
+
     def pilot(self, todo):
-        """Two trajectories for each worker thread: timed where the sweep runs, not here."""
-        return _pieces(todo, 2, int(np.flatnonzero(todo)[0]))[:self.threads]
+        """A task of two trajectories for each worker thread: timed where the sweep runs."""
+        return _pieces(todo, 2, int(np.flatnonzero(todo)[0]))[:self.threads()]
 
     def target_chunk(self, seconds_per_trajectory, remaining):
         """Trajectories per task: about ``_TASK_SECONDS`` of one worker thread's work, and no
         more than a quarter of an even share per thread, so that the last tasks balance."""
-        share = int(np.ceil(remaining / (_TASKS_PER_THREAD * self.threads)))
+        share = int(np.ceil(remaining / (_TASKS_PER_THREAD * self.threads())))
         return int(np.clip(min(_TASK_SECONDS / seconds_per_trajectory, share), 1, 8192))
 
     def map(self, X0, P, pieces):

@@ -206,10 +206,7 @@ static int sdre_solve(@P@_t *s, const real x[N])
                 continue;
             }
             extrapolate(s->P, s->Pp, s->Ppp, s->warm, s->xw);
-        } else if (attempt == 1) {
-            if (s->warm < 1) {
-                continue;
-            }
+        } else if (attempt == 1) {   /* P always holds a start: P_INIT after a reset */
             copy(s->xw, s->P, N * N);
         } else {
             flags |= @PU@_COLD_START;
