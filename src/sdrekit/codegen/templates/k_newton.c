@@ -55,15 +55,35 @@ static void symmetrize(real a[N * N])
     }
 }
 
-/* The first Newton start, the next solution predicted from the last ones: xw = 3 P - 3 Pp + Ppp
- * (warm >= 3, error third order in the step) or 2 P - Pp (warm == 2). */
-static void extrapolate(const real p[N * N], const real pp[N * N], const real ppp[N * N],
-                        int warm, real xw[N * N])
+/* The start of attempt 0 or 1 in xw: 0, the next solution predicted from the last ones,
+ * 3 P - 3 Pp + Ppp (warm >= 3, error third order in the step) or 2 P - Pp (warm == 2); 1, the
+ * last solution P (P_INIT after a reset). Returns 0 when attempt 0 has no two solutions. */
+static int warm_start(int attempt, int warm, const real p[N * N], const real pp[N * N],
+                      const real ppp[N * N], real xw[N * N])
 {
     int i;
+    if (attempt == 1) {
+        copy(xw, p, N * N);
+        return 1;
+    }
+    if (warm < 2) {
+        return 0;
+    }
     for (i = 0; i < N * N; ++i) {
         xw[i] = warm >= 3 ? 3 * (p[i] - pp[i]) + ppp[i] : 2 * p[i] - pp[i];
     }
+    return 1;
+}
+
+/* Accept xw: Ppp <- Pp <- P <- xw. Returns the warm level after it: one more (at most 3) when
+ * the solve continued the sequence (SOLVE_WARM), else 1. */
+static int keep_solution(real p[N * N], real pp[N * N], real ppp[N * N], const real xw[N * N],
+                         int warm, int continued)
+{
+    copy(ppp, pp, N * N);
+    copy(pp, p, N * N);
+    copy(p, xw, N * N);
+    return continued ? (warm < 3 ? warm + 1 : 3) : 1;
 }
 
 /* G = B R^-1 B' */

@@ -173,13 +173,10 @@ static int sdre_solve(@P@_t *s, const real x[N])
     discretize_euler(s->a, s->b);
     s->iterations = 0;
     for (attempt = 0; status < 0 && attempt < 3; ++attempt) {
-        if (attempt == 0) {
-            if (s->warm < 2) {
+        if (attempt < 2) {
+            if (!warm_start(attempt, s->warm, s->P, s->Pp, s->Ppp, s->xw)) {
                 continue;
             }
-            extrapolate(s->P, s->Pp, s->Ppp, s->warm, s->xw);
-        } else if (attempt == 1) {   /* P always holds a start: P_INIT after a reset */
-            copy(s->xw, s->P, N * N);
         } else {
             flags |= @PU@_COLD_START;
             input_weight(s->b, s->g);
@@ -206,10 +203,7 @@ static int sdre_solve(@P@_t *s, const real x[N])
         ++s->failures;
         return flags | @PU@_FAILED;
     }
-    copy(s->Ppp, s->Pp, N * N);
-    copy(s->Pp, s->P, N * N);
-    copy(s->P, s->xw, N * N);
+    s->warm = keep_solution(s->P, s->Pp, s->Ppp, s->xw, s->warm, status == @PU@_SOLVE_WARM);
     copy(s->K, s->kw, M * N);
-    s->warm = status == @PU@_SOLVE_WARM ? (s->warm < 3 ? s->warm + 1 : 3) : 1;
     return flags;
 }
