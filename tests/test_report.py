@@ -73,3 +73,11 @@ def test_index_relinks_figures_whose_caption_holds_brackets():
     assert _relink(text, "erdem") == (
         "![J / V over x0 in [-3, 3]^2](erdem/maps.png), [data](erdem/d.csv), "
         "![web](https://x/y.png)")
+
+
+def test_a_section_needing_a_missing_extra_says_so_and_is_skipped(tmp_path):
+    report = Report("t", tmp_path)
+    assert report.lacks("sdrekit_no_such_module", "sweep", "Maps")
+    assert not report.lacks("numpy", "sweep", "Present")
+    text = report.write().read_text()
+    assert "## Maps" in text and "pip install sdrekit[sweep]" in text and "Present" not in text

@@ -63,11 +63,7 @@ def largest_from_rest(roa) -> float:
 
 def section(report, *, fast: bool = False) -> None:
     """The report section (coarse grid: 11 x 11 with ``fast``, else 21 x 21)."""
-    try:
-        import xarray  # noqa: F401
-    except ImportError:
-        report.section("Recovery regions (fig 4.12 as a map)")
-        report.text("Skipped: needs the sweep extra (`pip install sdrekit[sweep]`).")
+    if report.lacks("xarray", "sweep", "Recovery regions (fig 4.12 as a map)"):
         return
     import matplotlib.pyplot as plt
 

@@ -39,11 +39,7 @@ def maps(num: int, *, divisions: int = 4, search_num: int = 5) -> tuple[dict, ob
 
 def section(report, *, fast: bool = False) -> None:
     """The report section (coarse grids: 9 x 9 with ``fast``, else 15 x 15)."""
-    try:
-        import xarray  # noqa: F401
-    except ImportError:
-        report.section("J / V over a region")
-        report.text("Skipped: needs the sweep extra (`pip install sdrekit[sweep]`).")
+    if report.lacks("xarray", "sweep", "J / V over a region"):
         return
     import matplotlib.pyplot as plt
 

@@ -174,6 +174,17 @@ class Report:
     def section(self, title: str) -> None:
         self.parts.append(f"\n## {title}\n")
 
+    def lacks(self, module: str, extra: str, title: str) -> bool:
+        """True, after a section ``title`` saying so, when the optional ``module`` (of the
+        ``extra`` install) is missing; the caller then skips its section."""
+        try:
+            __import__(module)
+        except ImportError:
+            self.section(title)
+            self.text(f"Skipped: needs the {extra} extra (`pip install sdrekit[{extra}]`).")
+            return True
+        return False
+
     def text(self, markdown: str) -> None:
         self.parts.append(markdown.strip() + "\n")
 
