@@ -31,9 +31,11 @@ Forward-error test (DARE)
     exceeds the tolerance: ``NO_CONVERGENCE`` at once (numba: the Schur fallback).
 
 Early stabilization test
-    After the first correction, if ``Q + X0 G X0 > 0`` (DARE ``Q + K0'R K0 > 0``) but the new
-    iterate is not positive definite, the start's closed loop is not stable:
-    ``NOT_STABILIZING``, try the next start.
+    Before a second correction, if ``Q + X0 G X0 > 0`` (DARE ``Q + K0'R K0 > 0``) but the
+    first iterate ``X1`` is not positive definite, the start's closed loop is not stable:
+    ``NOT_STABILIZING``, try the next start. (A first correction that meets the stopping rule
+    is judged by the certificate alone, which is rigorous: two Cholesky factorizations fewer
+    on the warm path.)
 
 Certificate (valid for ``Q >= 0``)
     The accepted ``X`` and its closed loop ``Ac`` (CARE ``A - G X``, DARE ``A - B K(X)``) are

@@ -117,9 +117,10 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out, fs, iscr):
     Stops when the relative residual is below ``rtol``, or when the last correction was below
     ``STEP`` relative (quadratic convergence: the new iterate is then exact to rounding) with a
     residual below ``ACCEPT``. ``out[0]`` receives the number of Lyapunov solves and ``out[1]``
-    the relative residual. A non-stabilizing start is detected at the first step when
-    ``Q + X G X > 0``: the Lyapunov solution is then positive definite iff ``A - G X`` is
-    Hurwitz. Returns ``OK_WARM`` or a negative status of the module docstring.
+    the relative residual. A non-stabilizing start is detected before a second step when
+    ``Q + X0 G X0 > 0``: the first Lyapunov solution is then positive definite iff
+    ``A - G X0`` is Hurwitz (a first step that already meets the stopping rule is judged by
+    the certificate alone). Returns ``OK_WARM`` or a negative status of the module docstring.
     Scratch: ``7 n^2`` + :func:`_certified`'s.
     """
     n = A.shape[0]
@@ -138,6 +139,9 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out, fs, iscr):
         if it >= maxiter or not np.isfinite(res):
             out[0], out[1] = it, res
             return NO_CONVERGENCE
+        if it == 1 and cholesky(W, L) and not cholesky(X, L):  # W = Q + X0 G X0
+            out[0], out[1] = it, res
+            return NOT_STABILIZING
         # correction form: Ac' N + N Ac = -Res(X), X <- X + N (accurate when N << X)
         for i in range(n):
             for j in range(n):
@@ -153,9 +157,6 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out, fs, iscr):
             for i in range(n):
                 for j in range(n):
                     W[i, j] = Q[i, j] + XGX[i, j]
-            if cholesky(W, L) and not cholesky(X, L):
-                out[0], out[1] = it, res
-                return NOT_STABILIZING
         step = fro(Nk) / max(fro(X), 1e-300)
         res = _residual(A, G, Q, X, AtX, GX, XGX)
     out[0], out[1] = it, res

@@ -163,6 +163,9 @@ def hewer(A, B, Q, R, X, K, maxiter, rtol, out, fs, iscr):
         if it >= maxiter or (it > 0 and cond * EPS > FORWARD):
             out[0], out[1] = it, res
             return NO_CONVERGENCE
+        if it == 1 and cholesky(W, L) and not cholesky(X, L):  # W = Q + K0'R K0
+            out[0], out[1] = it, res
+            return NOT_STABILIZING
         _closed_loop(A, B, K, Ac)
         for i in range(n):
             for j in range(n):
@@ -178,9 +181,6 @@ def hewer(A, B, Q, R, X, K, maxiter, rtol, out, fs, iscr):
             matmul_tn(K, RK, W)
             add(W, Q, 1.0)
             symmetrize(W)
-            if cholesky(W, L) and not cholesky(X, L):
-                out[0], out[1] = it, res
-                return NOT_STABILIZING
         step = fro(Nk) / max(fro(X), 1e-300)
         cond = step / max(res, EPS)
     out[0], out[1] = it, res

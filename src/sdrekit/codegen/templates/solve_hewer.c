@@ -79,6 +79,10 @@ static int hewer(@P@_t *s, const real q[N * N], real x[N * N], int *candidate)
         if (it == NEWTON_MAX_ITER || (it > 0 && cond * EPS > FORWARD)) {
             break;
         }
+        /* w = Q + K0'R K0 > 0 but X1 not > 0: the start does not stabilize */
+        if (it == 1 && positive_definite(s->w, s->chk) && !positive_definite(x, s->chk)) {
+            return @PU@_SOLVE_NOT_STABILIZING;
+        }
         for (i = 0; i < N * N; ++i) {
             s->w[i] = s->atx[i] - x[i] - s->xgx[i] + q[i];
         }
@@ -90,11 +94,8 @@ static int hewer(@P@_t *s, const real q[N * N], real x[N * N], int *candidate)
             x[i] += s->nk[i];
         }
         ++s->iterations;
-        if (it == 0) {   /* Q + K0'R K0 > 0 but X1 not > 0: the start does not stabilize */
+        if (it == 0) {   /* tested before a second correction */
             lyapunov_rhs(q, s->kw, s->w);
-            if (positive_definite(s->w, s->chk) && !positive_definite(x, s->chk)) {
-                return @PU@_SOLVE_NOT_STABILIZING;
-            }
         }
         size = fro(x, N * N);
         step = fro(s->nk, N * N) / (size > R_MIN ? size : R_MIN);

@@ -73,6 +73,10 @@ static int newton_kleinman(@P@_t *s, const real q[N * N], real x[N * N], int *ca
         if (it == NEWTON_MAX_ITER || !(res <= R_MAX)) {
             break;
         }
+        /* w = Q + X0 G X0 > 0 but X1 not > 0: the start does not stabilize */
+        if (it == 1 && positive_definite(s->w, s->chk) && !positive_definite(x, s->chk)) {
+            return @PU@_SOLVE_NOT_STABILIZING;
+        }
         for (i = 0; i < N; ++i) {
             for (j = 0; j < N; ++j) {
                 s->ac[i * N + j] = s->a[i * N + j] - s->gx[i * N + j];
@@ -88,12 +92,9 @@ static int newton_kleinman(@P@_t *s, const real q[N * N], real x[N * N], int *ca
             x[i] += s->nk[i];
         }
         ++s->iterations;
-        if (it == 0) {   /* Q + X0 G X0 > 0 but X1 not > 0: the start does not stabilize */
+        if (it == 0) {   /* tested before a second correction */
             for (i = 0; i < N * N; ++i) {
                 s->w[i] = q[i] + s->xgx[i];
-            }
-            if (positive_definite(s->w, s->chk) && !positive_definite(x, s->chk)) {
-                return @PU@_SOLVE_NOT_STABILIZING;
             }
         }
         size = fro(x, N * N);
