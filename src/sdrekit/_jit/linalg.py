@@ -40,9 +40,7 @@ def max_abs(M):
     scale = 0.0
     for i in range(M.shape[0]):
         for j in range(M.shape[1]):
-            v = abs(M[i, j])
-            if v > scale:
-                scale = v
+            scale = max(scale, abs(M[i, j]))
     return scale
 
 
@@ -117,7 +115,7 @@ def lu_solve(LU, piv, b):
         s = b[i]
         for j in range(i + 1, N):
             s -= LU[i, j] * b[j]
-        b[i] = s / LU[i, i]
+        b[i] = s * (1.0 / LU[i, i])   # the division leaves the chain of dependent rows
 
 
 @kernel
