@@ -1,5 +1,6 @@
-"""Sweep benchmarks of issue 13, all in one process: batched SDRE closed-loop steps/s against a
-Python loop over the fused step, the 121 x 121 cart-pole region-of-attraction map, and two Dask
+"""Sweep benchmarks of issue 13, all in one process: batched SDRE closed-loop steps/s (with the
+fused numba step and with the generated C controller of the same design) against a Python loop
+over the fused step, the 121 x 121 cart-pole region-of-attraction map, and two Dask
 worker processes against one.
 
 Run from the repository root: ``python benchmarks/bench_sweep.py [--quick]`` (the full map takes
@@ -22,17 +23,20 @@ if __name__ == "__main__":
 
     threads = numba.get_num_threads()
     seconds, N = (0.2, 8) if quick else (2.0, 64)
-    loop = rate = one = 0.0
+    loop, rate, one, rate_c, one_c = 0.0, 0.0, 0.0, 0.0, 0.0
     for _ in range(5):  # in turns, best of each: the machine's speed drifts within a minute
         loop = max(loop, sb.python_loop_rate(seconds, 2 if quick else 8))
         rate = max(rate, sb.batched_rate(N, seconds))
+        rate_c = max(rate_c, sb.batched_rate(N, seconds, generated=True))
         numba.set_num_threads(1)
         one = max(one, sb.batched_rate(N, seconds))
+        one_c = max(one_c, sb.batched_rate(N, seconds, generated=True))
         numba.set_num_threads(threads)
     print(f"Python loop over the fused step: {loop:,.0f} steps/s")
-    print(f"batched sk.sweep, {threads} threads:     {rate:,.0f} steps/s ({rate / loop:.1f}x; "
-          "target 1,000,000 and 4x)")
-    print(f"batched sk.sweep, 1 thread:      {one:,.0f} steps/s ({one / loop:.1f}x)")
+    for label, r2, r1 in (("fused numba step", rate, one), ("generated C step", rate_c, one_c)):
+        print(f"batched sk.sweep, {label}, {threads} threads: {r2:,.0f} steps/s "
+              f"({r2 / loop:.1f}x; target 1,000,000 and 4x); 1 thread: {r1:,.0f} "
+              f"({r1 / loop:.1f}x)")
     num = 21 if quick else 121
     wall, share = sb.roa_map_seconds(num, 2.0 if quick else 10.0)
     print(f"{num} x {num} map: {wall:.1f} s, {100 * share:.1f} % converged (target < 180 s "

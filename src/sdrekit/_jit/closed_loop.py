@@ -1,9 +1,11 @@
 """Many sampled-data closed loops advanced together: the batched kernel behind ``sdrekit.sweep``.
 
 Each trajectory runs the loop of ``simulate(..., dt=dt, integrator="rk4")``: at sample ``k`` the
-control ``u_k`` (LQR, the fused SDRE step of :mod:`.sdre`, or MET-SDRE: the LQR gain inside the
-zone ``|x[zone_index]| < zone_bound``, the SDRE step outside), saturation, then the plant over one
-sample by :mod:`.rk4`, which also integrates the cost moments. A trajectory stops on its own:
+control ``u_k`` (LQR, the fused SDRE step of :mod:`.sdre`, MET-SDRE: the LQR gain inside the
+zone ``|x[zone_index]| < zone_bound``, the SDRE step outside, or a generated C controller's
+``<prefix>_step`` on the trajectory's own copy of its state, row ``i`` of ``CS``), saturation,
+then the plant over one sample by :mod:`.rk4`, which also integrates the cost moments. A
+trajectory stops on its own:
 
 - ``CONVERGED``: ``|x_j - x_eq_j| <= band_j`` for all ``j`` over ``dwell`` samples (``dwell <
   0``: never; ``x_eq`` is the LQR's operating point, the origin otherwise);
@@ -27,11 +29,14 @@ from __future__ import annotations
 from numba import njit, prange
 
 from .layout import I_SATURATED, O_K, O_U
+from .pointers import call_step
 from .rk4 import rk4
 from .sdre import sdre_step
 
 # controller kinds
-LQR, SDRE, MET = 0, 1, 2
+LQR, SDRE, MET, C_STEP = 0, 1, 2, 3
+# flags a generated step returns (``sdrekit.codegen.layout.STATUS_FLAGS``, checked by the tests)
+C_FAILED, C_LINEAR_ZONE, C_SATURATED = 4, 8, 16
 # per-trajectory counters, columns of ``T``
 (T_STEP, T_STATUS, T_ENTER, T_SAMPLES, T_SATURATED, T_ZONE, T_SDRE, T_CODE, T_UREADY,
  T_LASTSAT, T_GOOD, T_FAILURES) = range(12)
@@ -41,14 +46,14 @@ RUNNING, COMPLETED, CONVERGED, DIVERGED, OUTSIDE, PENDING, FAILED = range(7)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _advance(x, u, ws, iws, rws, riws, t, maxu, khold, kind, gain, x_eq, u_eq, lo, hi,
-             saturate, zone_index, zone_bound, band, dwell, steps, bounds):
+def _advance(x, u, ws, iws, rws, riws, cs, c_step, t, maxu, khold, kind, gain, x_eq, u_eq, lo,
+             hi, saturate, zone_index, zone_bound, band, dwell, steps, bounds):
     """:func:`_run` on private copies of the trajectory's small rows (state, input, counters,
     peak input, held gain): neighbouring rows share cache lines, and two threads writing them
     at every sample would keep moving those lines between the cores."""
     xl, ul, tl, ml, kl = x.copy(), u.copy(), t.copy(), maxu.copy(), khold.copy()
-    _run(xl, ul, ws, iws, rws, riws, tl, ml, kl, kind, gain, x_eq, u_eq, lo, hi, saturate,
-         zone_index, zone_bound, band, dwell, steps, bounds)
+    _run(xl, ul, ws, iws, rws, riws, cs, c_step, tl, ml, kl, kind, gain, x_eq, u_eq, lo, hi,
+         saturate, zone_index, zone_bound, band, dwell, steps, bounds)
     x[:] = xl
     u[:] = ul
     t[:] = tl
@@ -57,7 +62,7 @@ def _advance(x, u, ws, iws, rws, riws, t, maxu, khold, kind, gain, x_eq, u_eq, l
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _run(x, u, ws, iws, rws, riws, t, maxu, khold, kind, gain, x_eq, u_eq, lo, hi,
+def _run(x, u, ws, iws, rws, riws, cs, c_step, t, maxu, khold, kind, gain, x_eq, u_eq, lo, hi,
          saturate, zone_index, zone_bound, band, dwell, steps, bounds):
     """Run one trajectory from its counters until it stops; see the module docstring."""
     n = x.size
@@ -80,7 +85,16 @@ def _run(x, u, ws, iws, rws, riws, t, maxu, khold, kind, gain, x_eq, u_eq, lo, h
                 t[T_ENTER] = -1
         if t[T_UREADY] == 0:
             sat = 0
-            if kind == LQR or (kind == MET and abs(x[zone_index]) < zone_bound):
+            if kind == C_STEP:  # the step saturates itself
+                flags = call_step(c_step, cs, x, u)
+                if flags & C_LINEAR_ZONE:
+                    t[T_ZONE] += 1
+                else:
+                    t[T_SDRE] += 1
+                if flags & C_FAILED:
+                    t[T_FAILURES] += 1
+                sat = 1 if flags & C_SATURATED else 0
+            elif kind == LQR or (kind == MET and abs(x[zone_index]) < zone_bound):
                 for i in range(m):
                     s = 0.0
                     for j in range(n):
@@ -110,7 +124,7 @@ def _run(x, u, ws, iws, rws, riws, t, maxu, khold, kind, gain, x_eq, u_eq, lo, h
                         for j in range(n):
                             s -= khold[i * n + j] * x[j]
                         u[i] = s
-            if saturate != 0 and kind != SDRE:
+            if saturate != 0 and (kind == LQR or kind == MET):
                 for i in range(m):
                     if u[i] < lo[i]:
                         u[i] = lo[i]
@@ -143,23 +157,25 @@ def _run(x, u, ws, iws, rws, riws, t, maxu, khold, kind, gain, x_eq, u_eq, lo, h
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def closed_loop(X, U, WS, IWS, RWS, riws, T, MAXU, KHOLD, active, kind, gain, x_eq, u_eq, lo,
-                hi, saturate, zone_index, zone_bound, band, dwell, steps, bounds):
-    """Advance the trajectories ``active`` (row indices), in parallel over them."""
+def closed_loop(X, U, WS, IWS, RWS, riws, CS, c_step, T, MAXU, KHOLD, active, kind, gain, x_eq,
+                u_eq, lo, hi, saturate, zone_index, zone_bound, band, dwell, steps, bounds):
+    """Advance the trajectories ``active`` (row indices), in parallel over them (``CS``,
+    ``c_step``: the C states and the step's address of kind ``C_STEP``; unused otherwise)."""
     for c in prange(active.size):
         i = active[c]
-        _advance(X[i], U[i], WS[i], IWS[i], RWS[i], riws, T[i], MAXU[i], KHOLD[i], kind, gain,
-                 x_eq, u_eq, lo, hi, saturate, zone_index, zone_bound, band, dwell, steps,
-                 bounds)
+        _advance(X[i], U[i], WS[i], IWS[i], RWS[i], riws, CS[i], c_step, T[i], MAXU[i],
+                 KHOLD[i], kind, gain, x_eq, u_eq, lo, hi, saturate, zone_index, zone_bound,
+                 band, dwell, steps, bounds)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def closed_loop_serial(X, U, WS, IWS, RWS, riws, T, MAXU, KHOLD, active, kind, gain, x_eq, u_eq,
-                       lo, hi, saturate, zone_index, zone_bound, band, dwell, steps, bounds):
+def closed_loop_serial(X, U, WS, IWS, RWS, riws, CS, c_step, T, MAXU, KHOLD, active, kind, gain,
+                       x_eq, u_eq, lo, hi, saturate, zone_index, zone_bound, band, dwell, steps,
+                       bounds):
     """:func:`closed_loop` on the calling thread only (for a worker that runs several tasks
     at once on its own threads)."""
     for c in range(active.size):
         i = active[c]
-        _advance(X[i], U[i], WS[i], IWS[i], RWS[i], riws, T[i], MAXU[i], KHOLD[i], kind, gain,
-                 x_eq, u_eq, lo, hi, saturate, zone_index, zone_bound, band, dwell, steps,
-                 bounds)
+        _advance(X[i], U[i], WS[i], IWS[i], RWS[i], riws, CS[i], c_step, T[i], MAXU[i],
+                 KHOLD[i], kind, gain, x_eq, u_eq, lo, hi, saturate, zone_index, zone_bound,
+                 band, dwell, steps, bounds)

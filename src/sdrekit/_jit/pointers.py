@@ -58,3 +58,31 @@ def call_solver(typingctx, address, ws, iws):
         return builder.call(fn, data)
 
     return sig, codegen
+
+
+@intrinsic
+def call_step(typingctx, address, state, x, u):
+    """``int f(void *state, double *x, double *u)`` for a generated controller step
+    (``<prefix>_step`` of :mod:`sdrekit.codegen`) at ``address``; ``state`` the bytes of its
+    ``<prefix>_t``, ``x`` and ``u`` C-contiguous float64."""
+    if not (isinstance(state, types.Array) and state.dtype == types.uint8
+            and state.layout == "C"):
+        return None
+    for arr in (x, u):
+        if not (isinstance(arr, types.Array) and arr.dtype == types.float64
+                and arr.layout == "C"):
+            return None
+    if not isinstance(address, types.Integer):
+        return None
+    sig = types.int64(address, state, x, u)
+
+    def codegen(context, builder, signature, args):
+        i32 = ir.IntType(32)
+        dptr = ir.DoubleType().as_pointer()
+        fnty = ir.FunctionType(i32, [ir.IntType(8).as_pointer(), dptr, dptr])
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        data = [context.make_array(ty)(context, builder, val).data
+                for ty, val in zip(signature.args[1:], args[1:], strict=True)]
+        return builder.sext(builder.call(fn, data), ir.IntType(64))
+
+    return sig, codegen

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -464,15 +465,25 @@ def run_bench(*, quick: bool = False, cold: bool = True, progress=None,
         say("sweep")
         from .sweep_bench import sweep_rates
 
-        rate, loop = sweep_rates(quick=quick)
+        gcc = shutil.which("gcc") is not None
+        rate, rate_c, loop = sweep_rates(quick=quick, generated=gcc)
         base = "Python loop: fused SDRE step + compiled RK4 sample"
         result.add(Row("sweep", base, 4, value=loop, unit="steps/s"),
                    Row("sweep", "sk.sweep batched closed loop (all numba threads)", 4,
                        value=rate, unit="steps/s", ratio=rate / loop, baseline=base))
-        result.targets += [
-            Target("batched cart-pole SDRE closed loop", rate, 1e6, "steps/s", rate >= 1e6),
-            Target("batched vs Python loop over the fused step", rate / loop, 4.0, "x",
-                   rate / loop >= 4.0)]
+        kernels = [("fused numba step", rate)]
+        if gcc:
+            result.add(Row("sweep", "sk.sweep batched, generated C controller (same design)", 4,
+                           value=rate_c, unit="steps/s", ratio=rate_c / loop, baseline=base))
+            kernels.append(("generated C step", rate_c))
+        else:
+            result.notes.append("generated-C sweep rows skipped: no gcc")
+        for label, r in kernels:
+            result.targets += [
+                Target(f"batched cart-pole SDRE closed loop, {label}", r, 1e6, "steps/s",
+                       r >= 1e6),
+                Target(f"batched ({label}) vs Python loop over the fused step", r / loop, 4.0,
+                       "x", r / loop >= 4.0)]
     if cold:
         say("cold start")
         total, _ = _cold_start(result)

@@ -15,8 +15,8 @@ from ..controllers import SDRE
 from ..sim.sweep import sweep
 from .models import cartpole
 
-__all__ = ["sweep_rates", "batched_rate", "python_loop_rate", "roa_map_seconds",
-           "dask_speedup"]
+__all__ = ["sweep_rates", "batched_rate", "c_controller", "python_loop_rate",
+           "roa_map_seconds", "dask_speedup"]
 
 DT = 1e-3  # RK4 at 1 kHz, the controller at every sample
 CARTPOLE_Q = np.diag([1e3, 1.0, 5e3, 1e2])  # Appendix A
@@ -32,10 +32,27 @@ def _starts(N, seed=0):
                                                [0.05, 0.05, 0.15, 0.3], (N, 4))
 
 
-def batched_rate(N: int = 64, seconds: float = 2.0) -> float:
-    """SDRE closed-loop steps per second of :func:`~sdrekit.sweep` (all numba threads)."""
+_C_CONTROLLERS: dict = {}
+
+
+def c_controller(fast):
+    """The generated C form of :func:`_controller` (double), built once per process."""
+    if "cartpole" not in _C_CONTROLLERS:
+        import tempfile
+
+        from ..codegen import CController, generate_c
+
+        work = tempfile.mkdtemp(prefix="sdrekit-bench-c-")
+        _C_CONTROLLERS["cartpole"] = CController(generate_c(_controller(fast), work,
+                                                            prefix="bench_cartpole"))
+    return _C_CONTROLLERS["cartpole"]
+
+
+def batched_rate(N: int = 64, seconds: float = 2.0, *, generated: bool = False) -> float:
+    """SDRE closed-loop steps per second of :func:`~sdrekit.sweep` (all numba threads), with the
+    fused compiled step or (``generated``) the generated C controller of the same design."""
     fast = cartpole().compiled()
-    ctrl = _controller(fast)
+    ctrl = c_controller(fast) if generated else _controller(fast)
     X0 = _starts(N)
     sweep(fast, ctrl, X0[:2], t_final=0.01, dt=DT, band=None, progress=False)  # warm-up
     t0 = time.perf_counter()
@@ -136,12 +153,18 @@ def dask_speedup(N: int = 384, seconds: float = 4.0, rounds: int = 3
     return walls[0], walls[1], walls[0] / walls[1]
 
 
-def sweep_rates(*, quick: bool = False, rounds: int = 5) -> tuple[float, float]:
-    """``(batched, python_loop)`` SDRE closed-loop steps per second, each the best of
-    ``rounds`` measurements taken in turns in one run."""
+def sweep_rates(*, quick: bool = False, rounds: int = 5,
+                generated: bool = True) -> tuple[float, float, float]:
+    """``(batched, batched_c, python_loop)`` SDRE closed-loop steps per second (the batched
+    kernel with the fused compiled step, with the generated C controller -- nan when
+    ``generated`` is False -- and the Python loop), each the best of ``rounds`` measurements
+    taken in turns in one run."""
     seconds = 0.2 if quick else 2.0
-    loop = rate = 0.0
+    N = 8 if quick else 64
+    loop = rate = rate_c = 0.0
     for _ in range(rounds):
         loop = max(loop, python_loop_rate(seconds, 2 if quick else 8))
-        rate = max(rate, batched_rate(8 if quick else 64, seconds))
-    return rate, loop
+        rate = max(rate, batched_rate(N, seconds))
+        if generated:
+            rate_c = max(rate_c, batched_rate(N, seconds, generated=True))
+    return rate, rate_c if generated else float("nan"), loop

@@ -119,6 +119,41 @@ class _CBase:
         return tuple(out)
 
 
+_STEPS: dict = {}
+"""Libraries loaded for batched steps in this process, by source digest (kept alive here)."""
+
+
+def load_step(c_source: str, h_source: str, prefix: str, name: str) -> int:
+    """The address of ``<prefix>_step`` compiled from these sources (with :data:`GCC_FLAGS`) in
+    this process: what a sweep's batched kernel calls on each trajectory's copy of the state,
+    here or on a Dask worker (see :meth:`CController.batch_step`). The library is kept in the
+    model cache by source digest, so a process builds it only when no other has."""
+    import os
+    import shutil
+    import tempfile
+    from types import SimpleNamespace
+
+    from ..model.compiled import cache_dir
+
+    digest = hashlib.sha1((c_source + h_source).encode()).hexdigest()[:16]
+    lib = _STEPS.get(digest)
+    if lib is None:
+        final = cache_dir() / "c-steps" / f"lib{prefix}-{digest}.so"
+        if not final.exists():
+            final.parent.mkdir(parents=True, exist_ok=True)
+            work = Path(tempfile.mkdtemp(dir=final.parent))
+            try:
+                (work / f"{name}.c").write_text(c_source)
+                (work / f"{name}.h").write_text(h_source)
+                so = build(SimpleNamespace(out_dir=work, c_path=work / f"{name}.c",
+                                           h_path=work / f"{name}.h", prefix=prefix))
+                os.replace(so, final)   # atomic: a concurrent builder loads a whole library
+            finally:
+                shutil.rmtree(work, ignore_errors=True)
+        lib = _STEPS[digest] = ctypes.CDLL(str(final))
+    return ctypes.cast(lib[f"{prefix}_step"], ctypes.c_void_p).value
+
+
 class CController(_CBase, Controller):
     """A generated controller behind the :class:`~sdrekit.Controller` protocol: ``ctrl(x)``
     calls ``<prefix>_step``; saturation happens in C.
@@ -183,6 +218,24 @@ class CController(_CBase, Controller):
         info = StepInfo(status, K, "lqr-zone" if zone else d.method, " ".join(names),
                         "SATURATED" in names)
         return np.array(u[:], dtype=float), info
+
+    def batch_step(self) -> dict | str:
+        """What :func:`~sdrekit.sweep` needs to run this controller in its batched kernel (plain
+        data: the sources, rebuilt where the chunk runs by :func:`load_step`, the bytes of
+        a reset state, each trajectory's start, and the design's constant weights), or why it
+        cannot: the kernel passes float64
+        states and inputs, so only a ``double`` controller is batched."""
+        gen = self.generated
+        if gen.real != "double":
+            return (f"a generated controller in {gen.real} (the batched kernel calls double "
+                    "steps; run a float one with fallback=True)")
+        state = self._Struct()
+        self._fn("init")(ctypes.byref(state))
+        d = gen.design
+        weights = (d.Q.copy(), d.R.copy()) if d.Q is not None else None   # None: the Gramian
+        return {"load": load_step, "weights": weights, "c_source": gen.c_path.read_text(),
+                "h_source": gen.h_path.read_text(), "prefix": gen.prefix,
+                "name": gen.c_path.stem, "state": bytes(state)}
 
     def gain(self, x):
         """``(K, P, E)`` of one step at ``x`` from a copy of the current C state (the state

@@ -25,7 +25,7 @@ __all__ = ["Plan", "make_plan", "run_chunk", "unbatchable", "STATUS_NAMES"]
 
 STATUS_NAMES = ("running", "completed", "converged", "diverged", "outside", "pending", "failed")
 """Trajectory status by kernel code (:mod:`sdrekit._jit.closed_loop`)."""
-_KINDS = {"lqr": 0, "sdre": 1, "met-sdre": 2}
+_KINDS = {"lqr": 0, "sdre": 1, "met-sdre": 2, "c": 3}
 
 
 def _plain(sdc):
@@ -50,9 +50,13 @@ def _compiled(sdc, key: str):
 def unbatchable(controller) -> str:
     """Why ``controller`` cannot run in the batched kernel ("" when it can)."""
     kinds = (LQR, METSDRE, SDRE)
+    c_step = getattr(controller, "batch_step", None)   # a generated C controller
+    if c_step is not None:
+        spec = c_step()
+        return spec if isinstance(spec, str) else ""
     if type(controller) not in kinds:  # a subclass may change the law: not assumed
-        return (f"{type(controller).__name__} is not one of LQR, SDRE, METSDRE (the controllers "
-                "the batched kernel implements)")
+        return (f"{type(controller).__name__} is not one of LQR, SDRE, METSDRE or a generated "
+                "C controller (the controllers the batched kernel implements)")
     if type(controller) is LQR:
         return ""
     if type(controller) is METSDRE:
@@ -92,6 +96,7 @@ class Plan:
     saturation: tuple | None = None
     zone: tuple = (0, 0.0)        # MET-SDRE: (index, bound)
     sdre: dict | None = None      # SDRE: sdc, Q, R, dt, discretization, params, on_failure
+    c_step: dict | None = None    # generated C: CController.batch_step()
     model_keys: tuple = ()        # source keys of the plant's and the SDRE's generated code
 
     def key(self) -> str:
@@ -111,6 +116,9 @@ class Plan:
             Q = s["Q"]
             h.update(Q.tobytes() if isinstance(Q, np.ndarray) else repr(Q).encode())
             h.update(np.ascontiguousarray(s["R"]).tobytes())
+        if self.c_step is not None:
+            c = self.c_step
+            h.update((c["c_source"] + c["h_source"] + c["prefix"]).encode() + c["state"])
         return h.hexdigest()
 
 
@@ -140,6 +148,8 @@ def _make_plan(plant_sdc, controller, keys, *, dt, steps, substeps, divergence_b
                   steps=int(steps), substeps=int(substeps),
                   divergence_bound=float(divergence_bound), band=band, dwell=int(dwell),
                   bounds=bounds, saturation=controller.saturation)
+    if getattr(controller, "batch_step", None) is not None:
+        return Plan(kind="c", c_step=controller.batch_step(), **common)
     if isinstance(controller, LQR):
         return Plan(kind="lqr", gain=controller.K.ravel().copy(), x_eq=controller.x_eq.copy(),
                     u_eq=controller.u_eq.copy(), **common)
@@ -181,6 +191,10 @@ class _Engine:
         self.riws = np.array([self.plant.addresses["rhs"], n, m, npar, plan.substeps,
                               self.off_p, self.off_x, self.off_u], dtype=np.int64)
         self.fused = None
+        self.c_step = 0
+        if plan.c_step is not None:
+            c = plan.c_step
+            self.c_step = c["load"](c["c_source"], c["h_source"], c["prefix"], c["name"])
         if plan.sdre is not None:
             from ..controllers.fused import FusedSDREStep
 
@@ -231,6 +245,9 @@ def _kernel_arrays(engine: _Engine, X0, P):
         IWS[:, :iws.size] = iws
     else:
         WS, IWS = np.zeros((N, 1)), np.zeros((N, 1), dtype=np.int64)
+    state = plan.c_step["state"] if plan.c_step is not None else b"\0"
+    CS = cache_rows(N, len(state), np.uint8)
+    CS[:, :len(state)] = np.frombuffer(state, dtype=np.uint8)
     RWS = cache_rows(N, engine.rws_size)
     h = plan.dt / plan.substeps
     RWS[:, 0] = h
@@ -238,7 +255,7 @@ def _kernel_arrays(engine: _Engine, X0, P):
     RWS[:, engine.off_p:engine.off_p + P.shape[1]] = P
     T = np.zeros((N, k.T_SIZE), dtype=np.int64)
     T[:, k.T_ENTER] = -1
-    return X, np.zeros((N, m)), WS, IWS, RWS, T, np.zeros((N, m)), np.zeros((N, m * n))
+    return X, np.zeros((N, m)), WS, IWS, RWS, CS, T, np.zeros((N, m)), np.zeros((N, m * n))
 
 
 def prepare(plan: Plan, *, parallel: bool = True) -> _Engine:
@@ -262,7 +279,7 @@ def _launch(engine, arrays, active, parallel):
     from .._jit import closed_loop as k
 
     plan = engine.plan
-    X, U, WS, IWS, RWS, T, MAXU, KHOLD = arrays
+    X, U, WS, IWS, RWS, CS, T, MAXU, KHOLD = arrays
     m = plan.m
     lo, hi = plan.saturation if plan.saturation is not None else (np.zeros(m), np.zeros(m))
     kernel = k.closed_loop if parallel else k.closed_loop_serial
@@ -270,7 +287,8 @@ def _launch(engine, arrays, active, parallel):
     # trajectories stop at very different times (neighbours on a grid alike): hand them to the
     # threads one at a time instead of in one contiguous block each
     with numba.parallel_chunksize(1):
-        kernel(X, U, WS, IWS, RWS, engine.riws, T, MAXU, KHOLD, active, _KINDS[plan.kind],
+        kernel(X, U, WS, IWS, RWS, engine.riws, CS, engine.c_step, T, MAXU, KHOLD, active,
+               _KINDS[plan.kind],
                plan.gain, plan.x_eq, plan.u_eq, lo, hi, int(plan.saturation is not None),
                zone_index, zone_bound, plan.band, plan.dwell, plan.steps, plan.bounds)
     return lo, hi
@@ -283,7 +301,7 @@ def run_chunk(plan: Plan, X0: np.ndarray, P: np.ndarray, *, parallel: bool = Tru
 
     engine = prepare(plan, parallel=parallel)
     arrays = _kernel_arrays(engine, X0, P)
-    X, U, WS, IWS, RWS, T, MAXU, KHOLD = arrays
+    X, U, WS, IWS, RWS, _, T, MAXU, KHOLD = arrays
     n, m = plan.n, plan.m
     failure = [""] * X.shape[0]
     active = np.arange(X.shape[0], dtype=np.int64)

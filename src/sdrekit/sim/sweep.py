@@ -142,6 +142,10 @@ def _parameters(plant, params, N):
 
 def _weights(weights, controller, n, m):
     if weights is None:
+        c_step = getattr(controller, "batch_step", None)   # a generated C controller
+        if c_step is not None:
+            spec = c_step()
+            return spec["weights"] if isinstance(spec, dict) else None
         inner = getattr(controller, "sdre", controller)
         Q, R = getattr(inner, "Q", None), getattr(inner, "R", None)
         if getattr(Q, "constant", None) is None or getattr(R, "constant", None) is None:
@@ -183,10 +187,12 @@ def sweep(model, controller, initial_states, *, t_final: float, dt: float, param
     ----------
     model : SDC, CompiledSDC or System
         The plant (its compiled ``f(x) + g(x) u``; a System when the controller's SDC is of it).
-    controller : LQR, SDRE or METSDRE
+    controller : LQR, SDRE, METSDRE or a generated C controller
         A template: every trajectory starts from its reset state (own warm start and failure
         count); the template itself is not changed. An SDRE must run its fused compiled step
-        (compiled model, constant ``Q``, ``R``); METSDRE needs a :class:`StateBound` zone.
+        (compiled model, constant ``Q``, ``R``); METSDRE needs a :class:`StateBound` zone; a
+        :class:`~sdrekit.codegen.CController` must be ``double`` (its ``<prefix>_step`` runs
+        in the kernel on each trajectory's copy of the C state, as in ``simulate``).
     initial_states : (N, n) array
     t_final, dt : horizon and sample time [s]; the input is held over each sample.
     params : mapping of parameter name to a scalar or an (N,) array, optional
