@@ -115,13 +115,15 @@ def test_the_plan_travels_and_rebuilds_the_step(cp, c_controllers):
     np.testing.assert_array_equal(a["final_state"], b["final_state"])
 
 
-def test_a_float_controller_is_not_batched(cp, tmp_path):
+def test_a_float_controller_as_in_simulate(cp, tmp_path):
+    """States and inputs are rounded to float32 around each call, as CController does."""
     case, cs = cp
     ctrl = CController(generate_c(sk.SDRE(cs, Q, 1.0, saturation=12.0), tmp_path,
                                   real="float", prefix="cp_float"))
-    with pytest.raises(TypeError, match=r"float.*fallback=True"):
-        sweep(case.sdc, ctrl, _states()[:1], t_final=0.1, dt=DT, progress=False)
-    with pytest.warns(RuntimeWarning, match=r"per-trajectory loop"):
-        ds = sweep(case.sdc, ctrl, _states()[:1], t_final=0.1, dt=DT, band=None,
-                   progress=False, fallback=True)
-    assert ds.status.values[0] == "completed"
+    X0 = _states()[:3]
+    ds = sweep(case.sdc, ctrl, X0, t_final=T_FINAL, dt=DT, band=None, progress=False)
+    assert ds.attrs["controller"] == "c-float"
+    for i, x0 in enumerate(X0):
+        traj = sk.simulate(case.sdc, ctrl, x0, T_FINAL, dt=DT, integrator="rk4")
+        np.testing.assert_array_equal(ds.final_state.values[i], traj.x[-1])
+        assert ds.max_abs_u.values[i, 0] == np.max(np.abs(traj.u))

@@ -26,6 +26,7 @@ cache line.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit, prange
 
 from .layout import I_SATURATED, O_K, O_U
@@ -33,8 +34,9 @@ from .pointers import call_step
 from .rk4 import rk4
 from .sdre import sdre_step
 
-# controller kinds
-LQR, SDRE, MET, C_STEP = 0, 1, 2, 3
+# controller kinds (C_STEP_FLOAT: generated float code, states and inputs rounded to float32
+# around the call, as ``CController`` does)
+LQR, SDRE, MET, C_STEP, C_STEP_FLOAT = 0, 1, 2, 3, 4
 # flags a generated step returns (``sdrekit.codegen.layout.STATUS_FLAGS``, checked by the tests)
 C_FAILED, C_LINEAR_ZONE, C_SATURATED = 4, 8, 16
 # per-trajectory counters, columns of ``T``
@@ -67,6 +69,8 @@ def _run(x, u, ws, iws, rws, riws, cs, c_step, t, maxu, khold, kind, gain, x_eq,
     """Run one trajectory from its counters until it stops; see the module docstring."""
     n = x.size
     m = u.size
+    xf = np.empty(n if kind == C_STEP_FLOAT else 0, dtype=np.float32)
+    uf = np.empty(m if kind == C_STEP_FLOAT else 0, dtype=np.float32)
     while True:
         k = t[T_STEP]
         if dwell >= 0:
@@ -85,8 +89,15 @@ def _run(x, u, ws, iws, rws, riws, cs, c_step, t, maxu, khold, kind, gain, x_eq,
                 t[T_ENTER] = -1
         if t[T_UREADY] == 0:
             sat = 0
-            if kind == C_STEP:  # the step saturates itself
-                flags = call_step(c_step, cs, x, u)
+            if kind >= C_STEP:  # the step saturates itself
+                if kind == C_STEP:
+                    flags = call_step(c_step, cs, x, u)
+                else:
+                    for j in range(n):
+                        xf[j] = x[j]
+                    flags = call_step(c_step, cs, xf, uf)
+                    for i in range(m):
+                        u[i] = uf[i]
                 if flags & C_LINEAR_ZONE:
                     t[T_ZONE] += 1
                 else:

@@ -62,24 +62,26 @@ def call_solver(typingctx, address, ws, iws):
 
 @intrinsic
 def call_step(typingctx, address, state, x, u):
-    """``int f(void *state, double *x, double *u)`` for a generated controller step
+    """``int f(void *state, real *x, real *u)`` for a generated controller step
     (``<prefix>_step`` of :mod:`sdrekit.codegen`) at ``address``; ``state`` the bytes of its
-    ``<prefix>_t``, ``x`` and ``u`` C-contiguous float64."""
+    ``<prefix>_t``, ``x`` and ``u`` C-contiguous, both float64 (``double`` code) or both
+    float32 (``float`` code)."""
     if not (isinstance(state, types.Array) and state.dtype == types.uint8
             and state.layout == "C"):
         return None
-    for arr in (x, u):
-        if not (isinstance(arr, types.Array) and arr.dtype == types.float64
-                and arr.layout == "C"):
-            return None
+    if not all(isinstance(a, types.Array) and a.layout == "C" for a in (x, u)):
+        return None
+    if x.dtype != u.dtype or x.dtype not in (types.float64, types.float32):
+        return None
     if not isinstance(address, types.Integer):
         return None
     sig = types.int64(address, state, x, u)
 
     def codegen(context, builder, signature, args):
         i32 = ir.IntType(32)
-        dptr = ir.DoubleType().as_pointer()
-        fnty = ir.FunctionType(i32, [ir.IntType(8).as_pointer(), dptr, dptr])
+        real = (ir.DoubleType() if signature.args[2].dtype == types.float64
+                else ir.FloatType()).as_pointer()
+        fnty = ir.FunctionType(i32, [ir.IntType(8).as_pointer(), real, real])
         fn = builder.inttoptr(args[0], fnty.as_pointer())
         data = [context.make_array(ty)(context, builder, val).data
                 for ty, val in zip(signature.args[1:], args[1:], strict=True)]

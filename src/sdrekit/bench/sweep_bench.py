@@ -137,7 +137,7 @@ def dask_speedup(N: int = 384, seconds: float = 4.0, rounds: int = 3
         for workers in (1, 2):
             cluster = stack.enter_context(LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True,
-                dashboard_address=None))
+                dashboard_address=":0"))  # own port each: no clash
             client = stack.enter_context(Client(cluster))
             client.run(_warm_worker)  # every worker loads the kernels and the model
             sweep(fast, ctrl, X0[:workers * 2], t_final=0.01, dt=DT, band=None,

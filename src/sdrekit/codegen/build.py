@@ -219,23 +219,19 @@ class CController(_CBase, Controller):
                         "SATURATED" in names)
         return np.array(u[:], dtype=float), info
 
-    def batch_step(self) -> dict | str:
+    def batch_step(self) -> dict:
         """What :func:`~sdrekit.sweep` needs to run this controller in its batched kernel (plain
-        data: the sources, rebuilt where the chunk runs by :func:`load_step`, the bytes of
-        a reset state, each trajectory's start, and the design's constant weights), or why it
-        cannot: the kernel passes float64
-        states and inputs, so only a ``double`` controller is batched."""
+        data: the sources, rebuilt where the chunk runs by :func:`load_step`, the arithmetic,
+        the bytes of a reset state, each trajectory's start, and the design's constant
+        weights)."""
         gen = self.generated
-        if gen.real != "double":
-            return (f"a generated controller in {gen.real} (the batched kernel calls double "
-                    "steps; run a float one with fallback=True)")
         state = self._Struct()
         self._fn("init")(ctypes.byref(state))
         d = gen.design
         weights = (d.Q.copy(), d.R.copy()) if d.Q is not None else None   # None: the Gramian
-        return {"load": load_step, "weights": weights, "c_source": gen.c_path.read_text(),
-                "h_source": gen.h_path.read_text(), "prefix": gen.prefix,
-                "name": gen.c_path.stem, "state": bytes(state)}
+        return {"load": load_step, "real": gen.real, "weights": weights,
+                "c_source": gen.c_path.read_text(), "h_source": gen.h_path.read_text(),
+                "prefix": gen.prefix, "name": gen.c_path.stem, "state": bytes(state)}
 
     def gain(self, x):
         """``(K, P, E)`` of one step at ``x`` from a copy of the current C state (the state

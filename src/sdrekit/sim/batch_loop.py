@@ -25,7 +25,7 @@ __all__ = ["Plan", "make_plan", "run_chunk", "unbatchable", "STATUS_NAMES"]
 
 STATUS_NAMES = ("running", "completed", "converged", "diverged", "outside", "pending", "failed")
 """Trajectory status by kernel code (:mod:`sdrekit._jit.closed_loop`)."""
-_KINDS = {"lqr": 0, "sdre": 1, "met-sdre": 2, "c": 3}
+_KINDS = {"lqr": 0, "sdre": 1, "met-sdre": 2, "c": 3, "c-float": 4}
 
 
 def _plain(sdc):
@@ -50,10 +50,8 @@ def _compiled(sdc, key: str):
 def unbatchable(controller) -> str:
     """Why ``controller`` cannot run in the batched kernel ("" when it can)."""
     kinds = (LQR, METSDRE, SDRE)
-    c_step = getattr(controller, "batch_step", None)   # a generated C controller
-    if c_step is not None:
-        spec = c_step()
-        return spec if isinstance(spec, str) else ""
+    if getattr(controller, "batch_step", None) is not None:   # a generated C controller
+        return ""
     if type(controller) not in kinds:  # a subclass may change the law: not assumed
         return (f"{type(controller).__name__} is not one of LQR, SDRE, METSDRE or a generated "
                 "C controller (the controllers the batched kernel implements)")
@@ -149,7 +147,8 @@ def _make_plan(plant_sdc, controller, keys, *, dt, steps, substeps, divergence_b
                   divergence_bound=float(divergence_bound), band=band, dwell=int(dwell),
                   bounds=bounds, saturation=controller.saturation)
     if getattr(controller, "batch_step", None) is not None:
-        return Plan(kind="c", c_step=controller.batch_step(), **common)
+        spec = controller.batch_step()
+        return Plan(kind="c" if spec["real"] == "double" else "c-float", c_step=spec, **common)
     if isinstance(controller, LQR):
         return Plan(kind="lqr", gain=controller.K.ravel().copy(), x_eq=controller.x_eq.copy(),
                     u_eq=controller.u_eq.copy(), **common)

@@ -144,8 +144,7 @@ def _weights(weights, controller, n, m):
     if weights is None:
         c_step = getattr(controller, "batch_step", None)   # a generated C controller
         if c_step is not None:
-            spec = c_step()
-            return spec["weights"] if isinstance(spec, dict) else None
+            return c_step()["weights"]
         inner = getattr(controller, "sdre", controller)
         Q, R = getattr(inner, "Q", None), getattr(inner, "R", None)
         if getattr(Q, "constant", None) is None or getattr(R, "constant", None) is None:
@@ -191,8 +190,8 @@ def sweep(model, controller, initial_states, *, t_final: float, dt: float, param
         A template: every trajectory starts from its reset state (own warm start and failure
         count); the template itself is not changed. An SDRE must run its fused compiled step
         (compiled model, constant ``Q``, ``R``); METSDRE needs a :class:`StateBound` zone; a
-        :class:`~sdrekit.codegen.CController` must be ``double`` (its ``<prefix>_step`` runs
-        in the kernel on each trajectory's copy of the C state, as in ``simulate``).
+        :class:`~sdrekit.codegen.CController` (double or float) runs its ``<prefix>_step`` in
+        the kernel on each trajectory's copy of the C state, as in ``simulate``.
     initial_states : (N, n) array
     t_final, dt : horizon and sample time [s]; the input is held over each sample.
     params : mapping of parameter name to a scalar or an (N,) array, optional
