@@ -39,8 +39,10 @@ def max_abs(M):
     """The largest ``|M[i, j]|`` (0 for an empty matrix)."""
     scale = 0.0
     for i in range(M.shape[0]):
+        row = 0.0   # one chain per row: the rows' chains overlap
         for j in range(M.shape[1]):
-            scale = max(scale, abs(M[i, j]))
+            row = max(row, abs(M[i, j]))
+        scale = max(scale, row)
     return scale
 
 
