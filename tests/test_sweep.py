@@ -346,6 +346,25 @@ def test_cli_sweep_writes_the_store_and_the_map(tmp_path):
     assert bool(ds.done.all()) and ds.attrs["controller"] == "lqr"
     bad = CliRunner().invoke(app, [*args[:5], "phidot=-3:3:5", *args[6:]])
     assert bad.exit_code == 2 and "unknown state 'phidot'" in bad.output
+    no_c = CliRunner().invoke(app, [*args, "--generated", "float"])
+    assert no_c.exit_code == 2 and "an LQR has no Riccati step" in no_c.output
+
+
+@pytest.mark.slow
+def test_cli_sweep_of_the_generated_float_controller(tmp_path):
+    from typer.testing import CliRunner
+
+    from sdrekit.cli import app
+
+    out = tmp_path / "roa.zarr"
+    result = CliRunner().invoke(app, [
+        "sweep", "cartpole", "--grid", "phi=-20:20:3:deg", "--grid", "w=-1:1:3", "--t-final",
+        "2", "--dt", "0.01", "--generated", "float", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    import xarray as xr
+
+    assert xr.open_zarr(out, consolidated=False).attrs["controller"] == "c-float"
+    assert (tmp_path / "roa_c_float" / "README.md").exists()
 
 
 def test_rank_parametrizations_on_the_sweep_engine(erdem_case):

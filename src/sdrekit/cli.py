@@ -609,6 +609,25 @@ def _pairs(options, what):
     return out
 
 
+def _generated_controller(ctrl, real: str, out: Path):
+    """The generated C form of ``ctrl`` in ``real``, its sources beside the store."""
+    from .codegen import CController, generate_c
+
+    why = ""
+    if real not in ("double", "float"):
+        why = f"--generated must be double or float, got {real!r}"
+    elif not hasattr(ctrl, "sdc") and not hasattr(ctrl, "sdre"):
+        why = "--generated needs --controller sdre or met-sdre (an LQR has no Riccati step)"
+    if not why:
+        try:
+            return CController(generate_c(ctrl, out.with_name(f"{out.stem}_c_{real}"),
+                                          real=real))
+        except (RuntimeError, ValueError, TypeError, OSError) as exc:
+            why = f"--generated: {exc}"
+    console.print(f"[red]{why}[/red]")
+    raise typer.Exit(2)
+
+
 @app.command("sweep")
 def sweep_command(
     system: str = typer.Argument(..., help="A case study of sdrekit.systems, e.g. 'cartpole'."),
@@ -633,6 +652,9 @@ def sweep_command(
                              "resumes); the map is written beside it as .png."),
     scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler address (default: "
                                   "all cores of this machine)."),
+    generated: str = typer.Option(None, "--generated", help="double or float: sweep the "
+                                  "generated C code of the SDRE / MET-SDRE design (built with "
+                                  "gcc) instead of its Python step."),
 ) -> None:
     """Region of attraction of a case study's closed loop on a grid of initial states."""
     import numpy as np
@@ -659,6 +681,8 @@ def sweep_command(
     else:
         raise typer.BadParameter(f"--controller must be sdre, lqr or met-sdre, got "
                                  f"{controller!r}")
+    if generated is not None:
+        ctrl = _generated_controller(ctrl, generated, out)
     axes, degrees = {}, {}
     for text in grid:
         name, values, deg = _grid_option(text)
@@ -684,8 +708,9 @@ def sweep_command(
     if len(axes) == 2:
         fig = roa.figure(scale={k: 180 / np.pi for k, d in degrees.items() if d},
                          labels={k: f"{k} [deg]" for k, d in degrees.items() if d},
-                         title=f"{system}, {controller}: {100 * roa.fraction:.1f} % of the grid "
-                               "converged")
+                         title=f"{system}, {controller}"
+                               f"{f' (generated C, {generated})' if generated else ''}: "
+                               f"{100 * roa.fraction:.1f} % of the grid converged")
         png = out.with_suffix(".png")
         fig.savefig(png, dpi=120, bbox_inches="tight")
         console.print(f"map -> {png}")
