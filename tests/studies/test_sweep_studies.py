@@ -1,5 +1,8 @@
 """The sweep sections of the cart-pole and Erdem studies (issue 13)."""
 
+import re
+import shutil
+
 import numpy as np
 import pytest
 
@@ -25,6 +28,10 @@ def test_cartpole_recovery_regions(tmp_path):
     cartpole_roa.section(report, fast=True)
     text = report.write().read_text()
     assert "Recovery regions in (phi0, w0)" in text and (tmp_path / "roa_phi_w.png").exists()
+    if shutil.which("gcc"):   # the SDRE's float C code, mapped beside the double one
+        assert "| SDRE, C float |" in text
+        same = re.search(r"agrees with the double SDRE on (\d+) of the 121", text)
+        assert same and int(same.group(1)) >= 115   # float rounding may flip a border state
 
 
 @pytest.mark.slow

@@ -36,16 +36,33 @@ def controllers() -> dict:
             "MET-SDRE": METSDRE(sdre(), zone=case.linear_zone(4.0))}
 
 
-def maps(num: int, t_final: float = 10.0) -> dict:
+def generated_float(sdre, workdir) -> object | None:
+    """The SDRE's generated C code in single precision (what a Cortex-M4F runs), built with gcc;
+    None without gcc."""
+    import shutil
+
+    if shutil.which("gcc") is None:
+        return None
+    from ..codegen import CController, generate_c
+
+    return CController(generate_c(sdre, workdir, real="float", prefix="cartpole_roa_f"))
+
+
+def maps(num: int, t_final: float = 10.0, *, workdir=None) -> dict:
     """The recovery region of each controller on a ``num x num`` grid, phi0 in +-30 deg and w0
-    in +-3 rad/s (x0 = v0 = 0)."""
+    in +-3 rad/s (x0 = v0 = 0); with ``workdir`` also of the SDRE's generated float C code."""
     case = cartpole()
     grid = {"phi": np.radians(np.linspace(-30.0, 30.0, num)), "w": np.linspace(-3.0, 3.0, num)}
+    found = controllers()
+    if workdir is not None:
+        c = generated_float(found["SDRE"], workdir)
+        if c is not None:
+            found["SDRE, C float"] = c
     return {name: region_of_attraction(case.sdc, ctrl, grid, t_final=t_final, dt=DT,
                                        substeps=SUBSTEPS, band=BAND, dwell=DWELL,
                                        bounds={"phi": np.pi / 2}, weights=(Q, np.eye(1)),
                                        progress=False)
-            for name, ctrl in controllers().items()}
+            for name, ctrl in found.items()}
 
 
 def largest_from_rest(roa) -> float:
@@ -65,10 +82,14 @@ def section(report, *, fast: bool = False) -> None:
     """The report section (coarse grid: 11 x 11 with ``fast``, else 21 x 21)."""
     if report.lacks("xarray", "sweep", "Recovery regions (fig 4.12 as a map)"):
         return
+    import tempfile
+
     import matplotlib.pyplot as plt
 
     num = 11 if fast else 21
-    found = maps(num)
+    with tempfile.TemporaryDirectory(prefix="sdrekit-roa-c-") as work:
+        found = maps(num, workdir=work)
+    c_float = found.get("SDRE, C float")
     report.section("Recovery regions in (phi0, w0) (fig 4.12 as a map)")
     rows = []
     common = np.logical_and.reduce([r.data.converged.values for r in found.values()])
@@ -94,6 +115,15 @@ def section(report, *, fast: bool = False) -> None:
         "The regions coincide to within a grid step: at +-12 V the actuator, not the control "
         "law, bounds what can be recovered (the bound of the unstable mode, see above); the "
         "laws differ in cost J (Q of Appendix A, R = 1) over the states all of them recover.")
+    if c_float is not None:
+        same = int((c_float.data.converged.values == found["SDRE"].data.converged.values).sum())
+        report.text(
+            "\"SDRE, C float\" is the SDRE's generated C code in single precision (what the "
+            "Cortex-M4F of `sdrekit pil` runs), swept in the same batched kernel, its states and "
+            f"inputs rounded to float32 at each call: it agrees with the double SDRE on {same} "
+            f"of the {c_float.data.converged.size} initial states.")
+    else:
+        report.text("(The SDRE's generated float C code is not mapped: no gcc.)")
     fig, axes = plt.subplots(1, len(found), figsize=(4.2 * len(found), 3.8), sharey=True)
     for ax, (name, roa) in zip(np.atleast_1d(axes), found.items(), strict=True):
         roa.figure(ax=ax, scale={"phi": 180 / np.pi}, labels={"phi": "phi0 [deg]",
@@ -101,4 +131,4 @@ def section(report, *, fast: bool = False) -> None:
                    title=f"{name}: {100 * roa.fraction:.1f} %")
     fig.tight_layout()
     report.figure(fig, "roa_phi_w", "Recovered initial states (green) with +-12 V: LQR, SDRE, "
-                  "MET-SDRE")
+                  "MET-SDRE" + (", the SDRE's float C code" if c_float is not None else ""))
