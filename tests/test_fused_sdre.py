@@ -36,6 +36,26 @@ def test_fused_equals_schur_along_a_closed_loop_trajectory(cart, dt, disc):
     assert traj.saturated.any()  # 12 V is reached from 6 degrees
 
 
+def test_kept_factorization_finishes_most_samples_at_1khz(cart):
+    """The chord start (the last Newton step's Kronecker LU, kept in the workspace) is exact to
+    the same tolerance as a fresh Newton step, and at 1 kHz it finishes most samples."""
+    sdc, fast = cart
+    ctrl = sk.SDRE(fast, Q4, R4, saturation=12.0)
+    ref = sk.SDRE(sdc, Q4, R4, solver="schur", saturation=12.0)
+    xs = sk.simulate(fast, ctrl, [0.0, 0.0, np.deg2rad(8), 0.0], 0.6, dt=1e-3,
+                     integrator="rk4").x
+    ctrl.reset()
+    kept = ctrl.fused.work.kept
+    reused = 0
+    for x in xs:
+        before = kept.copy()
+        u = ctrl(x)
+        reused += bool(before[-1] == 1.0 and np.array_equal(before, kept))
+        assert ctrl.last.path in ("sign", "newton")
+        np.testing.assert_allclose(u, ref(x), rtol=1e-9, atol=1e-9)
+    assert reused > 0.3 * len(xs)   # 1 chord correction, the factorization untouched
+
+
 def test_warm_start_is_kept_reset_and_seedable(cart):
     _, fast = cart
     ctrl = sk.SDRE(fast, Q4, R4)

@@ -2,8 +2,9 @@
 by the rules of :mod:`.algorithm` (the note shared with the generated C).
 
 ``care_solve`` uses the closed form of :mod:`.care2` for two states and one input; otherwise it
-tries Newton-Kleinman from the extrapolation of the last solutions (``3 X - 3 Xp + Xpp``: one
-Newton step along a smooth sequence), then from the last solution, and when neither gives a
+finishes the extrapolation of the last solutions (``3 X - 3 Xp + Xpp``) with the kept
+factorization of the last Newton step (:func:`chord_kleinman`), then tries Newton-Kleinman
+from that extrapolation (one Newton step along a smooth sequence), then from the last solution, and when neither gives a
 certified result, a direct solve by the matrix sign function of the Hamiltonian polished by Newton
 steps. Every result it accepts has a relative residual below ``rtol`` (or, once the Newton
 correction is at rounding level, below ``ACCEPT``) and a certificate that ``A - G X`` is Hurwitz:
@@ -36,8 +37,16 @@ from .linalg import (
     matmul_tn,
     solve_spd,
     symmetrize,
+    vec,
 )
-from .lyapunov import lyapunov
+from .lyapunov import (
+    add_packed,
+    drop_kept,
+    has_kept,
+    lyapunov,
+    lyapunov_keep,
+    lyapunov_kept,
+)
 from .lyapunov import scratch_size as lyapunov_scratch
 from .options import kernel, leaf
 from .status import Status
@@ -55,6 +64,9 @@ Newton's accuracy is limited by the residual's rounding, and go to the Schur fal
 STEP = _C["STEP"]
 """A relative Newton correction below this leaves an iterate exact to rounding."""
 SIGN_TOL, SIGN_UNSCALE, SIGN_MAXITER = _C["SIGN_TOL"], _C["SIGN_UNSCALE"], _C["SIGN_MAXITER"]
+CHORD_STEPS = 2
+"""Corrections with a kept factorization before Newton takes over (numba only, see
+:func:`chord_kleinman`)."""
 
 
 @kernel
@@ -111,7 +123,7 @@ def _certified(A, X, AtX, GX, XGX, L, fs, iscr):
 
 
 @kernel
-def newton_kleinman(A, G, Q, X, maxiter, rtol, out, fs, iscr):
+def newton_kleinman(A, G, Q, X, maxiter, rtol, out, fs, iscr, kept):
     """Newton-Kleinman iterations from ``X`` (overwritten with the last iterate).
 
     Stops when the relative residual is below ``rtol``, or when the last correction was below
@@ -148,7 +160,7 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out, fs, iscr):
                 Ac[i, j] = A[i, j] - GX[i, j]
                 W[i, j] = AtX[i, j] + AtX[j, i] - XGX[i, j] + Q[i, j]
         symmetrize(W)
-        if not lyapunov(Ac, W, Nk, rest, iscr):
+        if not lyapunov_keep(Ac, W, Nk, rest, iscr, kept):
             out[0], out[1] = it, res
             return SINGULAR
         add(X, Nk, 1.0)
@@ -162,6 +174,50 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out, fs, iscr):
     out[0], out[1] = it, res
     if not np.isfinite(res):
         return NO_CONVERGENCE
+    if not _certified(A, X, AtX, GX, XGX, L, rest, iscr):
+        return NO_CERTIFICATE
+    return OK_WARM
+
+
+@kernel
+def chord_kleinman(A, G, Q, X, kept, rtol, out, fs, iscr):
+    """Newton-Kleinman corrections with the operator of an earlier step: ``Ac0' N + N Ac0 =
+    -Res(X)`` solved with the factorization ``kept`` by :func:`newton_kleinman` (a chord
+    method: along a sampled trajectory ``Ac0`` is one or a few samples old and the residual
+    shrinks by the relative change of the operator, about 1e-3 per correction at 1 kHz, for the
+    price of two triangular solves instead of building and factoring the Kronecker system).
+
+    At most ``CHORD_STEPS`` corrections; success only when the relative residual is below
+    ``rtol`` (the stopping rule's rounding-level branch assumes quadratic convergence) and with
+    the certificate of :func:`newton_kleinman`. ``out`` as there. Returns ``OK_WARM`` or a
+    negative status. Scratch: ``4 n^2 + n (n + 1) / 2`` + :func:`_certified`'s.
+    """
+    n = A.shape[0]
+    AtX, o = mat(fs, 0, n, n)
+    GX, o = mat(fs, o, n, n)
+    XGX, o = mat(fs, o, n, n)
+    L, o = mat(fs, o, n, n)
+    b, o = vec(fs, o, n * (n + 1) // 2)
+    rest = fs[o:]
+    res = _residual(A, G, Q, X, AtX, GX, XGX)
+    it = 0
+    while res > rtol:
+        if it >= CHORD_STEPS or not np.isfinite(res):
+            out[0], out[1] = it, res
+            return NO_CONVERGENCE
+        r = 0
+        for i in range(n):   # -Res(X), symmetrized, packed as lyapunov_kept takes it
+            for j in range(i, n):
+                b[r] = -(AtX[i, j] + AtX[j, i] - 0.5 * (XGX[i, j] + XGX[j, i])
+                         + 0.5 * (Q[i, j] + Q[j, i]))
+                r += 1
+        if not lyapunov_kept(kept, b, n, iscr):
+            out[0], out[1] = it, res
+            return SINGULAR
+        add_packed(b, X, n)
+        it += 1
+        res = _residual(A, G, Q, X, AtX, GX, XGX)
+    out[0], out[1] = it, res
     if not _certified(A, X, AtX, GX, XGX, L, rest, iscr):
         return NO_CERTIFICATE
     return OK_WARM
@@ -252,7 +308,7 @@ def shift(Xw, X, Xp, Xpp):
 
 
 @kernel
-def care_solve(A, B, Q, R, X, Xp, Xpp, K, warm, maxiter, rtol, out, fs, iscr):
+def care_solve(A, B, Q, R, X, Xp, Xpp, K, warm, maxiter, rtol, out, fs, iscr, kept):
     """Solve the CARE into ``X`` and ``K = R^-1 B'X``.
 
     Parameters
@@ -263,6 +319,9 @@ def care_solve(A, B, Q, R, X, Xp, Xpp, K, warm, maxiter, rtol, out, fs, iscr):
         ``X``, the older ones shifted; unchanged when the status is negative.
     out : (2,) float array
         Lyapunov solves done and final relative residual.
+    kept : 1-D float array
+        The last Kronecker factorization of the Newton step, kept between calls (see
+        :func:`chord_kleinman`; empty: none kept).
     fs, iscr : float and int scratch (see :func:`scratch_size`).
 
     Returns
@@ -281,10 +340,18 @@ def care_solve(A, B, Q, R, X, Xp, Xpp, K, warm, maxiter, rtol, out, fs, iscr):
     status = NOT_STABILIZING
     if n == 2 and m == 1:
         if care_closed_form_2x1(A, B, G, Q, R, Xw, rest, iscr):
-            status = newton_kleinman(A, G, Q, Xw, maxiter, rtol, out, rest, iscr)
+            status = newton_kleinman(A, G, Q, Xw, maxiter, rtol, out, rest, iscr, kept[:0])
             done = out[0]
             if status == OK_WARM:
                 status = OK_CLOSED_FORM
+    if status < 0 and warm >= 2 and has_kept(kept, n):
+        # the extrapolated start finished with the kept factorization; a slow or failed
+        # chord has it replaced by the next Newton step
+        extrapolate(X, Xp, Xpp, warm, Xw)
+        status = chord_kleinman(A, G, Q, Xw, kept, rtol, out, rest, iscr)
+        done = out[0]
+        if status != OK_WARM or out[0] >= CHORD_STEPS:
+            drop_kept(kept, n)
     if status < 0:
         # 0: Newton from the extrapolated warm start; 1: from the warm start; 2: sign + Newton
         for attempt in range(3):
@@ -298,7 +365,7 @@ def care_solve(A, B, Q, R, X, Xp, Xpp, K, warm, maxiter, rtol, out, fs, iscr):
                 copy(X, Xw)
             elif not sign_care(A, G, Q, Xw, SIGN_TOL, SIGN_MAXITER, rest, iscr):
                 return DIRECT_FAILED
-            status = newton_kleinman(A, G, Q, Xw, maxiter, rtol, out, rest, iscr)
+            status = newton_kleinman(A, G, Q, Xw, maxiter, rtol, out, rest, iscr, kept)
             out[0] += done
             done = out[0]
             if status == OK_WARM:

@@ -21,6 +21,7 @@ from .layout import (
     O_A,
     O_B,
     O_K,
+    O_KEPT,
     O_Q,
     O_R,
     O_X,
@@ -43,6 +44,6 @@ def riccati_care(wsp, iwsp):
                         block(ws, iws, O_X, n, n), block(ws, iws, O_XP, n, n),
                         block(ws, iws, O_XPP, n, n),
                         block(ws, iws, O_K, m, n), warm, iws[I_MAXITER], ws[F_RTOL], out, fs,
-                        iscr)
+                        iscr, ws[iws[O_KEPT]:iws[O_K]])
     record(iws, status, warm, out[0])
     return status

@@ -9,6 +9,7 @@ kernel's own source file only).
 
 from __future__ import annotations
 
+from .algorithm import CONSTANTS
 from .status import Status
 
 # int slots
@@ -22,9 +23,9 @@ I_QMODE = 17                           # 0: Q given; 1: Q(x) = inverse Gramian o
                                        # 2: Q(x) generated (I_ADDR_Q)
 I_ZONE, I_ZONE_INDEX = 18, 19          # MET-SDRE zone: 0 none, 1 |x[I_ZONE_INDEX]| < bound
 I_OFF = 20                             # offsets of the float blocks, in BLOCKS order
-BLOCKS = ("p", "Q", "R", "lo", "hi", "X", "Xp", "Xpp", "K", "u", "A", "B", "Ad", "Bd", "K0",
-          "scratch")
-(O_P, O_Q, O_R, O_LO, O_HI, O_X, O_XP, O_XPP, O_K, O_U, O_A, O_B, O_AD, O_BD, O_K0,
+BLOCKS = ("p", "Q", "R", "lo", "hi", "X", "Xp", "Xpp", "kept", "K", "u", "A", "B", "Ad", "Bd",
+          "K0", "scratch")
+(O_P, O_Q, O_R, O_LO, O_HI, O_X, O_XP, O_XPP, O_KEPT, O_K, O_U, O_A, O_B, O_AD, O_BD, O_K0,
  O_SCRATCH) = range(I_OFF, I_OFF + len(BLOCKS))
 I_SIZE = I_OFF + len(BLOCKS)           # the weight slots follow, then the int scratch
 # state-dependent weights of the SDRE step (read by it alone, so no other kernel's cache goes
@@ -45,8 +46,17 @@ WEIGHT_FAILED = int(Status.WEIGHT_FAILED)
 LINEAR_ZONE = int(Status.LINEAR_ZONE)
 
 
+def kept_size(n: int) -> int:
+    """Length of the ``kept`` block: the last Kronecker LU of the CARE's Newton step (its
+    ``N^2`` factors, ``N`` pivots and a validity flag, ``N = n (n + 1) / 2``; see
+    :func:`sdrekit._jit.care.chord_kleinman`), empty above ``KRONECKER_MAX_N``."""
+    N = n * (n + 1) // 2
+    return N * N + N + 1 if n <= CONSTANTS["double"]["KRONECKER_MAX_N"] else 0
+
+
 def block_shapes(n: int, m: int, n_params: int, scratch: int) -> dict:
     """Shape of each float block of :data:`BLOCKS`."""
     return {"p": (n_params,), "Q": (n, n), "R": (m, m), "lo": (m,), "hi": (m,), "X": (n, n),
-            "Xp": (n, n), "Xpp": (n, n), "K": (m, n), "u": (m,), "A": (n, n), "B": (n, m),
-            "Ad": (n, n), "Bd": (n, m), "K0": (m, n), "scratch": (scratch,)}
+            "Xp": (n, n), "Xpp": (n, n), "kept": (kept_size(n),), "K": (m, n), "u": (m,),
+            "A": (n, n), "B": (n, m), "Ad": (n, n), "Bd": (n, m), "K0": (m, n),
+            "scratch": (scratch,)}

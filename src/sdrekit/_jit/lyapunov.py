@@ -36,6 +36,7 @@ from .linalg import (
     vec,
 )
 from .options import kernel, leaf
+from .views import matrix_view
 
 KRONECKER_MAX_N = CONSTANTS["double"]["KRONECKER_MAX_N"]
 """Largest ``n`` solved by the Kronecker LU (measured crossover, see the benchmarks)."""
@@ -171,6 +172,67 @@ def lyapunov_kron(Ac, W, X, fs, iscr):
     lu_solve(M, piv, b)
     _unpack(b, X, n)
     return True
+
+
+@kernel
+def lyapunov_keep(Ac, W, X, fs, iscr, kept):
+    """:func:`lyapunov`; when it used the Kronecker LU and ``kept`` has room (``N^2 + N + 1``),
+    the factorization is copied there (factors, pivots as floats, then the flag 1) for
+    :func:`lyapunov_kept`."""
+    if not lyapunov(Ac, W, X, fs, iscr):
+        return False
+    n = Ac.shape[0]
+    N = n * (n + 1) // 2
+    if n <= KRONECKER_MAX_N and kept.size >= N * N + N + 1:
+        for q in range(N * N):       # lyapunov_kron's M, factored in place, is at fs[0]
+            kept[q] = fs[q]
+        for q in range(N):
+            kept[N * N + q] = iscr[q]
+        kept[N * N + N] = 1.0
+    return True
+
+
+@leaf
+def has_kept(kept, n):
+    """Whether ``kept`` holds a factorization of :func:`lyapunov_keep` for ``n`` states."""
+    N = n * (n + 1) // 2
+    return kept.size >= N * N + N + 1 and kept[N * N + N] == 1.0
+
+
+@leaf
+def drop_kept(kept, n):
+    """Mark the kept factorization stale (the next :func:`lyapunov_keep` replaces it)."""
+    N = n * (n + 1) // 2
+    if kept.size >= N * N + N + 1:
+        kept[N * N + N] = 0.0
+
+
+@kernel
+def lyapunov_kept(kept, b, n, iscr):
+    """Solve ``Ac0' X + X Ac0 = -W`` for the ``Ac0`` whose factorization :func:`lyapunov_keep`
+    kept, in packed form: ``b`` holds ``-W``'s upper triangle row by row (``N`` entries) and
+    receives ``X``'s (see :func:`add_packed`); False when none is kept. Scratch: ``N`` ints."""
+    N = n * (n + 1) // 2
+    if not has_kept(kept, n):
+        return False
+    piv = iscr[:N]
+    for q in range(N):
+        piv[q] = int(kept[N * N + q])
+    lu_solve(matrix_view(kept, 0, N, N), piv, b)
+    return True
+
+
+@leaf
+def add_packed(b, X, n):
+    """``X += `` the symmetric matrix whose upper triangle is packed row by row in ``b``."""
+    r = 0
+    for i in range(n):
+        X[i, i] += b[r]
+        r += 1
+        for j in range(i + 1, n):
+            X[i, j] += b[r]
+            X[j, i] += b[r]
+            r += 1
 
 
 @kernel
