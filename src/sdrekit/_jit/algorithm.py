@@ -60,10 +60,11 @@ Starts, in order (each an attempt with its own ``maxiter`` budget)
        matrix inverse (sign, doubling, closed form) fail.
     Before start 1 the numba CARE kernel (not the generated C, to keep its RAM to the
     solutions) tries a chord start: the extrapolation finished by at most two corrections
-    with the Kronecker factorization of the last Newton step, kept in the workspace, accepted
-    only when the residual is below ``rtol`` and with the certificate; a failed or two-step
-    chord has the next Newton step factor afresh. At 1 kHz it finishes most samples without
-    building the Kronecker system.
+    with the Kronecker factorization of the last Newton step, kept in the workspace when that
+    step converged after one correction; accepted only when the residual is below ``rtol`` and
+    with the certificate; a failed or two-step chord has the next Newton step factor afresh.
+    At 1 kHz it finishes most samples without building the Kronecker system; at 50 Hz (Newton
+    needs more corrections) it is not tried.
     The generated C always holds a start in ``P``: after a reset it is ``P_INIT`` (the LQR
     design at the cold-start state) at warm level 0, tried as start 2 but never extrapolated
     from, so a sequence begins with the first solution.

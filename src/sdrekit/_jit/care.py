@@ -41,11 +41,11 @@ from .linalg import (
 )
 from .lyapunov import (
     add_packed,
-    drop_kept,
     has_kept,
     lyapunov,
     lyapunov_keep,
     lyapunov_kept,
+    mark_kept,
 )
 from .lyapunov import scratch_size as lyapunov_scratch
 from .options import kernel, leaf
@@ -176,6 +176,8 @@ def newton_kleinman(A, G, Q, X, maxiter, rtol, out, fs, iscr, kept):
         return NO_CONVERGENCE
     if not _certified(A, X, AtX, GX, XGX, L, rest, iscr):
         return NO_CERTIFICATE
+    if it > 0:   # one correction sufficed: the next problem is close, a chord worth a try
+        mark_kept(kept, n, it == 1)
     return OK_WARM
 
 
@@ -346,12 +348,12 @@ def care_solve(A, B, Q, R, X, Xp, Xpp, K, warm, maxiter, rtol, out, fs, iscr, ke
                 status = OK_CLOSED_FORM
     if status < 0 and warm >= 2 and has_kept(kept, n):
         # the extrapolated start finished with the kept factorization; a slow or failed
-        # chord has it replaced by the next Newton step
+        # chord has the next Newton step factor afresh
         extrapolate(X, Xp, Xpp, warm, Xw)
         status = chord_kleinman(A, G, Q, Xw, kept, rtol, out, rest, iscr)
         done = out[0]
         if status != OK_WARM or out[0] >= CHORD_STEPS:
-            drop_kept(kept, n)
+            mark_kept(kept, n, False)
     if status < 0:
         # 0: Newton from the extrapolated warm start; 1: from the warm start; 2: sign + Newton
         for attempt in range(3):

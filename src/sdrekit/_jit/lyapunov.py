@@ -177,8 +177,8 @@ def lyapunov_kron(Ac, W, X, fs, iscr):
 @kernel
 def lyapunov_keep(Ac, W, X, fs, iscr, kept):
     """:func:`lyapunov`; when it used the Kronecker LU and ``kept`` has room (``N^2 + N + 1``),
-    the factorization is copied there (factors, pivots as floats, then the flag 1) for
-    :func:`lyapunov_kept`."""
+    the factorization is copied there (factors, pivots as floats, then a flag) for
+    :func:`lyapunov_kept`, usable once the caller marks it (:func:`mark_kept`)."""
     if not lyapunov(Ac, W, X, fs, iscr):
         return False
     n = Ac.shape[0]
@@ -188,7 +188,7 @@ def lyapunov_keep(Ac, W, X, fs, iscr, kept):
             kept[q] = fs[q]
         for q in range(N):
             kept[N * N + q] = iscr[q]
-        kept[N * N + N] = 1.0
+        kept[N * N + N] = 0.0
     return True
 
 
@@ -200,11 +200,11 @@ def has_kept(kept, n):
 
 
 @leaf
-def drop_kept(kept, n):
-    """Mark the kept factorization stale (the next :func:`lyapunov_keep` replaces it)."""
+def mark_kept(kept, n, usable):
+    """Mark the kept factorization usable or stale (until the next :func:`lyapunov_keep`)."""
     N = n * (n + 1) // 2
     if kept.size >= N * N + N + 1:
-        kept[N * N + N] = 0.0
+        kept[N * N + N] = 1.0 if usable else 0.0
 
 
 @kernel

@@ -5,7 +5,8 @@ symbolic model, gains, weights, loop settings), which travels to Dask workers; :
 rebuilds the compiled pieces in the process it runs in and advances a chunk of trajectories with
 :mod:`sdrekit._jit.closed_loop`. A step the compiled Riccati solve declines is solved exactly
 (Schur) here, with the controller's failure policy, exactly as the controller would in
-:func:`~sdrekit.simulate`.
+:func:`~sdrekit.simulate`. A generated C controller travels as its sources and the bytes of a
+reset state; each process builds the library once and the kernel calls its step.
 """
 
 from __future__ import annotations
@@ -190,10 +191,10 @@ class _Engine:
         self.riws = np.array([self.plant.addresses["rhs"], n, m, npar, plan.substeps,
                               self.off_p, self.off_x, self.off_u], dtype=np.int64)
         self.fused = None
-        self.c_step = 0
+        self.c_address = 0   # of the generated step, built in this process
         if plan.c_step is not None:
             c = plan.c_step
-            self.c_step = c["load"](c["c_source"], c["h_source"], c["prefix"], c["name"])
+            self.c_address = c["load"](c["c_source"], c["h_source"], c["prefix"], c["name"])
         if plan.sdre is not None:
             from ..controllers.fused import FusedSDREStep
 
@@ -286,10 +287,10 @@ def _launch(engine, arrays, active, parallel):
     # trajectories stop at very different times (neighbours on a grid alike): hand them to the
     # threads one at a time instead of in one contiguous block each
     with numba.parallel_chunksize(1):
-        kernel(X, U, WS, IWS, RWS, engine.riws, CS, engine.c_step, T, MAXU, KHOLD, active,
-               _KINDS[plan.kind],
-               plan.gain, plan.x_eq, plan.u_eq, lo, hi, int(plan.saturation is not None),
-               zone_index, zone_bound, plan.band, plan.dwell, plan.steps, plan.bounds)
+        kernel(X, U, WS, IWS, RWS, engine.riws, CS, engine.c_address, T, MAXU, KHOLD, active,
+               _KINDS[plan.kind], plan.gain, plan.x_eq, plan.u_eq, lo, hi,
+               int(plan.saturation is not None), zone_index, zone_bound, plan.band, plan.dwell,
+               plan.steps, plan.bounds)
     return lo, hi
 
 
