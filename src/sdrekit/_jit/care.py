@@ -4,13 +4,14 @@ by the rules of :mod:`.algorithm` (the note shared with the generated C).
 ``care_solve`` uses the closed form of :mod:`.care2` for two states and one input; otherwise it
 finishes the extrapolation of the last solutions (``3 X - 3 Xp + Xpp``) with the kept
 factorization of the last Newton step (:func:`chord_kleinman`), then tries Newton-Kleinman
-from that extrapolation (one Newton step along a smooth sequence), then from the last solution, and when neither gives a
-certified result, a direct solve by the matrix sign function of the Hamiltonian polished by Newton
-steps. Every result it accepts has a relative residual below ``rtol`` (or, once the Newton
-correction is at rounding level, below ``ACCEPT``) and a certificate that ``A - G X`` is Hurwitz:
-Cholesky factors of ``X`` and of ``S = -(Ac'X + X Ac)`` prove it by Lyapunov's theorem. When ``Q``
-is only semidefinite, ``S`` may be singular; the certificate is then a positive definite solution
-``Y`` of ``Ac'Y + Y Ac = -I``.
+from that extrapolation (one Newton step along a smooth sequence), then from the last solution,
+and when neither gives a certified result, a direct solve by the matrix sign function of the
+Hamiltonian polished by Newton steps. Every result it accepts has a relative residual below
+``rtol`` (or, once the Newton correction is at rounding level, below ``ACCEPT``) and a
+certificate that ``A - G X`` is Hurwitz: Cholesky factors of ``X`` and of
+``S = -(Ac'X + X Ac)`` prove it by Lyapunov's theorem. When ``Q`` is only semidefinite, ``S``
+may be singular; the certificate is then a positive definite solution ``Y`` of
+``Ac'Y + Y Ac = -I``.
 
 Status codes: :class:`~.status.Status` (WARM, DIRECT = sign + Newton, CLOSED_FORM for n = 2,
 m = 1, see :mod:`.care2`; negative: nothing accepted, the caller falls back to the Schur method).
