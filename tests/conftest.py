@@ -27,6 +27,13 @@ def erdem_case():
     return sk.systems.erdem()
 
 
+@pytest.fixture(scope="session")
+def cp():
+    """The cart-pole case study and its compiled SDC (4.16)."""
+    case = sk.systems.cartpole()
+    return case, case.sdc.compiled()
+
+
 @pytest.fixture()
 def xs():
     """Seeded random states in [-3, 3]^2."""

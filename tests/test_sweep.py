@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 import sympy as sp
+from _sweep_cases import DT, Q_CP, T_FINAL
+from _sweep_cases import starts as _states
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -11,16 +13,6 @@ from sdrekit.sim import sample_parameters, sweep
 
 pytest.importorskip("xarray")
 pytest.importorskip("zarr")
-
-Q_CP = np.diag([1e3, 1.0, 5e3, 1e2])   # Appendix A's Q on (x, v, phi, w), R = 1
-DT, T_FINAL = 0.005, 1.5
-
-
-@pytest.fixture(scope="module")
-def cp():
-    case = sk.systems.cartpole()
-    return case, case.sdc.compiled()
-
 
 @pytest.fixture(scope="module")
 def controllers(cp):
@@ -33,12 +25,6 @@ def controllers(cp):
         "met-sdre": sk.METSDRE(sk.SDRE(cs, Q_CP, 1.0, dt=0.02, discretization="euler",
                                        saturation=12.0), zone=case.linear_zone(4.0)),
     }
-
-
-def _states():
-    # recovering, saturating and falling starts
-    return np.array([[0.0, 0.0, 0.05, 0.0], [0.1, 0.0, 0.15, -0.3], [0.0, 0.2, -0.25, 1.0],
-                     [0.0, 0.0, 0.6, 2.0]])
 
 
 @pytest.mark.parametrize("name", ["lqr", "sdre-care", "sdre-dare", "met-sdre"])

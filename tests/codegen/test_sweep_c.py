@@ -3,6 +3,9 @@ of the C state inside the batched kernel, and gives what simulate gives with tha
 
 import numpy as np
 import pytest
+from _sweep_cases import DT, T_FINAL
+from _sweep_cases import Q_CP as Q
+from _sweep_cases import starts as _states
 
 import sdrekit as sk
 from sdrekit._jit import closed_loop as k
@@ -11,16 +14,6 @@ from sdrekit.codegen.layout import STATUS_FLAGS
 from sdrekit.sim import sweep
 
 pytest.importorskip("xarray")
-
-Q = np.diag([1e3, 1.0, 5e3, 1e2])   # Appendix A's Q on (x, v, phi, w), R = 1
-DT, T_FINAL = 0.005, 1.5
-
-
-@pytest.fixture(scope="module")
-def cp():
-    case = sk.systems.cartpole()
-    return case, case.sdc.compiled()
-
 
 @pytest.fixture(scope="module")
 def c_controllers(cp, tmp_path_factory):
@@ -35,12 +28,6 @@ def c_controllers(cp, tmp_path_factory):
     }
     return {name: CController(generate_c(ctrl, out / name, prefix=f"cp_{name}"))
             for name, ctrl in designs.items()}
-
-
-def _states():
-    # recovering, saturating and falling starts
-    return np.array([[0.0, 0.0, 0.05, 0.0], [0.1, 0.0, 0.15, -0.3], [0.0, 0.2, -0.25, 1.0],
-                     [0.0, 0.0, 0.6, 2.0]])
 
 
 def test_flag_bits_are_the_generated_ones():
