@@ -45,12 +45,12 @@ def test_kept_factorization_finishes_most_samples_at_1khz(cart):
     xs = sk.simulate(fast, ctrl, [0.0, 0.0, np.deg2rad(8), 0.0], 0.6, dt=1e-3,
                      integrator="rk4").x
     ctrl.reset()
-    kept = ctrl.fused.work.kept
+    lu = ctrl.fused.work.kept[:10 * 10 + 10 + 1]   # N = 10: factors, pivots, flag
     reused = 0
     for x in xs:
-        before = kept.copy()
+        before = lu.copy()
         u = ctrl(x)
-        reused += bool(before[-1] == 1.0 and np.array_equal(before, kept))
+        reused += bool(before[-1] == 1.0 and np.array_equal(before, lu))
         assert ctrl.last.path in ("sign", "newton")
         np.testing.assert_allclose(u, ref(x), rtol=1e-9, atol=1e-9)
     assert reused > 0.3 * len(xs)   # 1 chord correction, the factorization untouched

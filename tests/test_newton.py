@@ -179,3 +179,31 @@ def test_every_fast_result_equals_scipy(discrete):
         assert rel(X, scipy_solve(A, B, Q, R)) < RTOL, (n, m, info)
         fast += info.path != "schur"
     assert fast >= 280  # the Schur fallback is for the ill-conditioned few
+
+
+def test_smooth_random_sequences_through_the_kept_factorization():
+    """Random problems drifting by 1e-4 per step (a 1 kHz loop), n <= 6: the chord start with
+    the last Newton step's kept LU accepts only what SciPy confirms, and finishes many steps
+    (the factorization then stays as it was)."""
+    from sdrekit.riccati import NewtonSolver
+
+    rng = np.random.default_rng(31)
+    finished = total = 0
+    for n in (2, 3, 4, 5, 6):
+        m = 1 + n // 3
+        A0, B0, Q, R = random_problem(rng, n, m)
+        dA, dB = rng.normal(size=(n, n)), rng.normal(size=(n, m))
+        solver = NewtonSolver(n, m)
+        N = n * (n + 1) // 2
+        lu = solver._work.kept[:N * N + N + 1]   # factors, pivots, flag (then the back-off)
+        for k in range(120):
+            t = 1e-4 * k
+            A, B = A0 + t * dA, B0 + t * dB
+            before = lu.copy()
+            X, _, info = solver.solve(A, B, Q, R)
+            assert rel(X, sla.solve_continuous_are(A, B, Q, R)) < 1e-11, (n, k, info)
+            total += 1
+            finished += bool(before[-1] == 1.0 and np.array_equal(before, lu))
+        if n == 5:   # a sequence the kept LU cannot follow: the back-off skips the chord
+            assert solver._work.kept[-2] > 0
+    assert finished > 0.3 * total

@@ -62,9 +62,10 @@ Starts, in order (each an attempt with its own ``maxiter`` budget)
     solutions) tries a chord start: the extrapolation finished by at most two corrections
     with the Kronecker factorization of the last Newton step, kept in the workspace when that
     step converged after one correction; accepted only when the residual is below ``rtol`` and
-    with the certificate; a failed or two-step chord has the next Newton step factor afresh.
-    At 1 kHz it finishes most samples without building the Kronecker system; at 50 Hz (Newton
-    needs more corrections) it is not tried.
+    with the certificate; a failed or two-step chord has the next Newton step factor afresh,
+    and failures back off (no chord for 1, 3, 7, ... 63 samples). At 1 kHz it finishes most
+    samples without building the Kronecker system; where Newton needs more corrections (a
+    coarse sample) it is not tried.
     The generated C always holds a start in ``P``: after a reset it is ``P_INIT`` (the LQR
     design at the cold-start state) at warm level 0, tried as start 2 but never extrapolated
     from, so a sequence begins with the first solution.

@@ -68,6 +68,8 @@ SIGN_TOL, SIGN_UNSCALE, SIGN_MAXITER = _C["SIGN_TOL"], _C["SIGN_UNSCALE"], _C["S
 CHORD_STEPS = 2
 """Corrections with a kept factorization before Newton takes over (numba only, see
 :func:`chord_kleinman`)."""
+CHORD_BACKOFF = 63.0
+"""Most samples without a chord start after failed ones (1, 3, 7, ... doubling)."""
 
 
 @kernel
@@ -226,6 +228,34 @@ def chord_kleinman(A, G, Q, X, kept, rtol, out, fs, iscr):
     return OK_WARM
 
 
+@leaf
+def _chord_ready(kept, n):
+    """Whether to try the chord start now: a usable kept factorization and no back-off
+    pending (``kept[-2]`` the back-off, ``kept[-1]`` its count-down, which runs here)."""
+    N = n * (n + 1) // 2
+    if kept.size < N * N + N + 3 or not has_kept(kept, n):
+        return False
+    if kept[-1] > 0.0:
+        kept[-1] -= 1.0
+        return False
+    return True
+
+
+@leaf
+def _chord_done(kept, n, ok, corrections):
+    """After a chord start: a success clears the back-off (a slow one also has the next Newton
+    step factor afresh); a failure doubles it, so that a sequence the kept factorization
+    cannot follow pays for a failed chord on at most a few samples in a hundred."""
+    if ok:
+        kept[-2] = 0.0
+        if corrections >= CHORD_STEPS:
+            mark_kept(kept, n, False)
+    else:
+        kept[-2] = min(2.0 * kept[-2] + 1.0, CHORD_BACKOFF)
+        kept[-1] = kept[-2]
+        mark_kept(kept, n, False)
+
+
 @kernel
 def sign_care(A, G, Q, X, tol, maxiter, fs, iscr):
     """A stabilizing ``X`` from the matrix sign of the Hamiltonian ``[[A, -G], [-Q, -A']]``
@@ -347,14 +377,12 @@ def care_solve(A, B, Q, R, X, Xp, Xpp, K, warm, maxiter, rtol, out, fs, iscr, ke
             done = out[0]
             if status == OK_WARM:
                 status = OK_CLOSED_FORM
-    if status < 0 and warm >= 2 and has_kept(kept, n):
-        # the extrapolated start finished with the kept factorization; a slow or failed
-        # chord has the next Newton step factor afresh
+    if status < 0 and warm >= 2 and _chord_ready(kept, n):
+        # the extrapolated start finished with the kept factorization
         extrapolate(X, Xp, Xpp, warm, Xw)
         status = chord_kleinman(A, G, Q, Xw, kept, rtol, out, rest, iscr)
         done = out[0]
-        if status != OK_WARM or out[0] >= CHORD_STEPS:
-            mark_kept(kept, n, False)
+        _chord_done(kept, n, status == OK_WARM, out[0])
     if status < 0:
         # 0: Newton from the extrapolated warm start; 1: from the warm start; 2: sign + Newton
         for attempt in range(3):

@@ -48,10 +48,11 @@ LINEAR_ZONE = int(Status.LINEAR_ZONE)
 
 def kept_size(n: int) -> int:
     """Length of the ``kept`` block: the last Kronecker LU of the CARE's Newton step (its
-    ``N^2`` factors, ``N`` pivots and a validity flag, ``N = n (n + 1) / 2``; see
-    :func:`sdrekit._jit.care.chord_kleinman`), empty above ``KRONECKER_MAX_N``."""
+    ``N^2`` factors, ``N`` pivots and a validity flag, ``N = n (n + 1) / 2``) and the chord
+    start's back-off and count-down (see :func:`sdrekit._jit.care.chord_kleinman`); empty above
+    ``KRONECKER_MAX_N``."""
     N = n * (n + 1) // 2
-    return N * N + N + 1 if n <= CONSTANTS["double"]["KRONECKER_MAX_N"] else 0
+    return N * N + N + 3 if n <= CONSTANTS["double"]["KRONECKER_MAX_N"] else 0
 
 
 def block_shapes(n: int, m: int, n_params: int, scratch: int) -> dict:
