@@ -86,7 +86,8 @@ def test_close_to_the_compiled_python_controller(cp, c_controllers):
 
 
 def test_the_plan_travels_and_rebuilds_the_step(cp, c_controllers):
-    """What a Dask worker receives: a cloudpickled plan; the step is rebuilt from its sources."""
+    """What a Dask worker receives: a cloudpickled plan, whose engine is built anew from it
+    (the library itself from its sources in a fresh process: the LocalCluster test)."""
     cloudpickle = pytest.importorskip("cloudpickle")
     from sdrekit.sim.batch_loop import _ENGINES, make_plan, run_chunk
 
@@ -100,6 +101,27 @@ def test_the_plan_travels_and_rebuilds_the_step(cp, c_controllers):
     P = np.tile(case.sdc.compiled().param_vector(), (2, 1))
     a, b = run_chunk(plan, X0, P), run_chunk(copy, X0, P)
     np.testing.assert_array_equal(a["final_state"], b["final_state"])
+
+
+def test_the_step_library_is_cached_and_cleared_with_the_cache(cp, tmp_path, monkeypatch):
+    from importlib import import_module
+
+    from sdrekit.model import compiled as cmod
+
+    b = import_module("sdrekit.codegen.build")   # the module (the package exports build())
+
+    monkeypatch.setenv("SDREKIT_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(cmod, "_fallback", None)
+    monkeypatch.setattr(b, "_STEPS", {})
+    _, cs = cp
+    ctrl = CController(generate_c(sk.SDRE(cs, Q, 1.0), tmp_path / "g", prefix="cp_cached"))
+    spec = ctrl.batch_step()
+    address = b.load_step(spec["c_source"], spec["h_source"], spec["prefix"], spec["name"])
+    libs = list((tmp_path / "cache" / cmod.C_STEPS).glob("libcp_cached-*.so"))
+    assert address and len(libs) == 1
+    assert b.load_step(spec["c_source"], spec["h_source"], spec["prefix"], spec["name"]) \
+        == address   # built once per process
+    assert cmod.clear_cache() >= 1 and not libs[0].exists()
 
 
 def test_a_float_controller_as_in_simulate(cp, tmp_path):

@@ -133,12 +133,12 @@ def load_step(c_source: str, h_source: str, prefix: str, name: str) -> int:
     import tempfile
     from types import SimpleNamespace
 
-    from ..model.compiled import cache_dir
+    from ..model.compiled import C_STEPS, cache_dir
 
     digest = hashlib.sha1((c_source + h_source).encode()).hexdigest()[:16]
     lib = _STEPS.get(digest)
     if lib is None:
-        final = cache_dir() / "c-steps" / f"lib{prefix}-{digest}.so"
+        final = cache_dir() / C_STEPS / f"lib{prefix}-{digest}.so"
         if not final.exists():
             final.parent.mkdir(parents=True, exist_ok=True)
             work = Path(tempfile.mkdtemp(dir=final.parent))

@@ -37,9 +37,12 @@ from .._version import __version__
 from ..exceptions import ModelError
 from .compile import parameter_values
 
-__all__ = ["CompiledSDC", "cache_dir", "cache_info", "clear_cache"]
+__all__ = ["CompiledSDC", "cache_dir", "cache_info", "clear_cache", "C_STEPS"]
 
 _HEADER = "# sha256 "
+C_STEPS = "c-steps"
+"""Folder of the cache holding generated C controller libraries built for batched sweeps
+(:func:`sdrekit.codegen.build.load_step`)."""
 _LOCK = threading.Lock()
 _fallback: Path | None = None
 
@@ -205,7 +208,8 @@ def cache_info() -> dict:
 
 
 def clear_cache() -> int:
-    """Delete every generated source and compiled file in the cache; the number removed."""
+    """Delete every generated source and compiled file in the cache (the generated C steps of
+    sweeps included); the number removed."""
     folder = cache_dir() / "numba"
     removed = 0
     for p in sorted(folder.rglob("*"), reverse=True):
@@ -213,6 +217,9 @@ def clear_cache() -> int:
                             or p.suffix in (".nbi", ".nbc", ".lock")):
             p.unlink(missing_ok=True)
             removed += 1
+    for p in (cache_dir() / C_STEPS).glob("lib*.so"):
+        p.unlink(missing_ok=True)
+        removed += 1
     return removed
 
 
