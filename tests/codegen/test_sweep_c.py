@@ -59,6 +59,30 @@ def test_equals_a_loop_of_simulate_with_the_c_controller(cp, c_controllers, name
         assert np.all(ds.zone_fraction.values == 0)
 
 
+@pytest.mark.parametrize("real", ["double", "float"])
+@pytest.mark.parametrize("name", ["erdem-A3", "mass-chain-8"])
+def test_systems_it_was_not_tuned_on(tmp_path, name, real):
+    """Erdem's A3 (the closed-form CARE of two states) and an 8-state mass chain (Hewer's DARE
+    at 50 Hz): the batch gives what simulate gives with the generated controller."""
+    from sdrekit.bench.models import mass_chain
+
+    rng = np.random.default_rng(3)
+    if name == "erdem-A3":
+        sdc, design = sk.systems.erdem()["A3"], dict(Q=2 * np.eye(2), R=0.5)
+        X0 = rng.uniform(-3, 3, (5, 2))
+    else:
+        sdc = mass_chain(4)
+        design = dict(Q=np.eye(8), R=np.eye(2), dt=0.02, discretization="euler",
+                      solver="schur")
+        X0 = rng.uniform(-0.5, 0.5, (3, 8))
+    ctrl = CController(generate_c(sk.SDRE(sdc, **design), tmp_path, real=real))
+    ds = sweep(sdc, ctrl, X0, t_final=2.0, dt=0.01, band=None, progress=False)
+    for i, x0 in enumerate(X0):
+        traj = sk.simulate(sdc, ctrl, x0, 2.0, dt=0.01, integrator="rk4")
+        np.testing.assert_array_equal(ds.final_state.values[i], traj.x[-1])
+    assert (ds.status.values == "completed").all() and ds.failures.values.sum() == 0
+
+
 def test_the_template_is_left_alone_and_results_do_not_depend_on_chunking(cp, c_controllers):
     case, _ = cp
     ctrl = c_controllers["care"]
